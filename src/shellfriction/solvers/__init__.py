@@ -1,0 +1,1 @@
+"""Solvers: sparse factorisation (with reuse), the exact friction QP, damped Newton."""

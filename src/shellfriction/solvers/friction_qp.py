@@ -1,0 +1,147 @@
+"""The exact solution of min ½uᵀKu - fᵀu subject to Gu ≤ 0 (K sparse SPD, G of full row rank
+acting on a few unknowns: the friction cone on the contact row).
+
+Method: a primal–dual active-set (semismooth Newton) iteration on the dual, with one sparse
+factorisation of K reused throughout. Writing u₀ = K⁻¹f (the bonded solution) and
+W = G K⁻¹ Gᵀ (the contact-row compliance seen by the constraints), the KKT conditions
+
+    K u - f + Gᵀ μ = 0,   G u ≤ 0,   μ ≥ 0,   μ ⊙ G u = 0
+
+become the linear complementarity problem r = G u₀ - W μ ≤ 0, μ ≥ 0, μ ⊙ r = 0. Each active set
+A gives μ_A from W_AA μ_A = (G u₀)_A; the next set is {j ∈ A: μ_j > 0} ∪ {j ∉ A: r_j > 0}. Only
+the columns W_·j of constraints that ever enter A are computed (one solve with the stored factor
+each, batched), so the cost is one factorisation plus |A| triangular solves: a Schur complement
+on the active constraints. If the iteration does not settle (it can cycle on non-M-matrices),
+the full W is formed and the dense LCP is solved exactly by Lawson–Hanson non-negative least
+squares on its Cholesky factor, which terminates finitely.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from ..errors import ConvergenceError
+from .sparse import Factor
+
+
+@dataclass
+class QPResult:
+    u: np.ndarray
+    mu: np.ndarray                  # multipliers, one per constraint row (≥ 0)
+    active: np.ndarray              # bool, constraint rows held with equality
+    u_bonded: np.ndarray            # the unconstrained minimiser K⁻¹f
+    iterations: int
+    method: str
+    history: list = field(default_factory=list)   # per iteration: |A|, changes, max violation
+    kkt: dict = field(default_factory=dict)
+    timings: dict = field(default_factory=dict)
+    n_solves: int = 0
+    status: str = "converged"
+
+
+def kkt_residuals(K, f, G, u, mu) -> dict:
+    """Scaled KKT residuals of (u, μ): feasibility max(Gu)₊, dual feasibility max(-μ)₊,
+    complementarity max|μ ⊙ Gu|, stationarity ‖Ku - f + Gᵀμ‖∞ (relative to ‖f‖∞ + ‖Gᵀμ‖∞)."""
+    r = G @ u
+    stat = K @ u - f + G.T @ mu
+    fscale = max(np.abs(f).max(), np.abs(G.T @ mu).max(), 1e-300)
+    uscale = max(np.abs(u).max() * np.abs(G).max(), 1e-300)
+    return dict(primal=float(max(r.max(), 0.0) / uscale),
+                dual=float(max(-mu.min(), 0.0) / fscale) if mu.size else 0.0,
+                complementarity=float(np.abs(mu * r).max() / (fscale * uscale)) if mu.size else 0.0,
+                stationarity=float(np.abs(stat).max() / fscale))
+
+
+def solve_friction_qp(K, f, G, *, max_iter: int = 60, method: str = "active-set",
+                      factor: Factor | None = None, sparse_method: str = "auto") -> QPResult:
+    """Solve min ½uᵀKu - fᵀu s.t. Gu ≤ 0 exactly.
+
+    Parameters
+    ----------
+    K : (n, n) sparse SPD;  f : (n,);  G : (m, n) sparse, full row rank.
+    method : "active-set" (default) or "nnls" (dense exact LCP, for cross-checks).
+    factor : an existing factorisation of K to reuse.
+    """
+    t0 = time.perf_counter()
+    G = sp.csr_matrix(G)
+    F = factor if factor is not None else Factor(K, sparse_method)
+    t_fact = time.perf_counter() - t0
+    u0 = F.solve(f)
+    r0 = G @ u0
+    m = G.shape[0]
+    cols: dict[int, np.ndarray] = {}            # j -> W[:, j] = G K⁻¹ g_j
+
+    def ensure(js):
+        new = [j for j in js if j not in cols]
+        if new:
+            Z = F.solve(G[new].T.toarray())
+            Z = Z.reshape(len(u0), -1)
+            WZ = G @ Z
+            for k, j in enumerate(new):
+                cols[j] = np.asarray(WZ[:, k]).ravel()
+
+    history = []
+    A = np.flatnonzero(r0 > 0)
+    mu = np.zeros(m)
+    it = 0
+    status = "converged"
+    used = method
+    if method == "active-set":
+        seen = set()
+        while True:
+            it += 1
+            ensure(A)
+            mu = np.zeros(m)
+            if A.size:
+                WA = np.column_stack([cols[j] for j in A])
+                mu[A] = sla.solve(WA[A], r0[A], assume_a="pos")
+                r = r0 - WA @ mu[A]
+            else:
+                r = r0.copy()
+            inA = np.zeros(m, bool)
+            inA[A] = True
+            newA = np.flatnonzero((inA & (mu > 0)) | (~inA & (r > 0)))
+            history.append(dict(active=int(A.size), changed=int(np.setxor1d(A, newA).size),
+                                max_violation=float(max(r.max(), 0.0)),
+                                min_multiplier=float(mu.min()) if m else 0.0))
+            if np.array_equal(newA, A):
+                break
+            key = tuple(newA)
+            if key in seen or it >= max_iter:
+                used = "nnls"
+                break
+            seen.add(key)
+            A = newA
+    if used == "nnls":
+        ensure(range(m))
+        W = np.column_stack([cols[j] for j in range(m)])
+        W = 0.5 * (W + W.T)
+        R = sla.cholesky(W)                         # W = RᵀR
+        from scipy.optimize import nnls
+
+        rhs = sla.solve_triangular(R, r0, trans="T")
+        mu, _ = nnls(R, rhs, maxiter=50 * m)
+        it += 1
+        history.append(dict(active=int((mu > 0).sum()), changed=-1, max_violation=float("nan"),
+                            min_multiplier=float(mu.min())))
+    A = np.flatnonzero(mu > 0)
+    u = u0 - F.solve(G[A].T @ mu[A]) if A.size else u0.copy()
+    active = np.zeros(m, bool)
+    active[A] = True
+    kkt = kkt_residuals(K, f, G, u, mu)
+    res = QPResult(u=u, mu=mu, active=active, u_bonded=u0, iterations=it, method=used,
+                   history=history, kkt=kkt, n_solves=F.n_solves,
+                   timings=dict(factorisation=t_fact, total=time.perf_counter() - t0),
+                   status=status)
+    worst = max(kkt.values())
+    if not np.isfinite(worst) or worst > 1e-6:
+        res.status = "failed"
+        raise ConvergenceError(
+            f"friction QP: KKT residuals {kkt} exceed 1e-6 after {it} iterations ({used}); "
+            "the stiffness may be singular (is a boundary clamped?)", res)
+    return res

@@ -1,0 +1,1 @@
+"""Independent verification solvers (not used by the package's own computations)."""
