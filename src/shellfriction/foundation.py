@@ -141,11 +141,12 @@ class ElasticBody:
 
     # ------------------------------------------------------------------ loads
     def body_load(self, f) -> np.ndarray:
-        """Consistent load of a body force density ``f(y, z) -> (2, ...)`` (N/m³, Cartesian):
-        F_(c,a) = ∫ f · g_c N_a √g dx² dx³ with g₂ = ∂₂X̄, g₃ = ∂₃X̄."""
+        """Consistent load of a body force density ``f(x2, x3) -> (2, ...)`` (N/m³, Cartesian
+        components, a function of the curvilinear coordinates; use :meth:`FoundationChart.X` for
+        a force given in physical coordinates): F_(c,a) = ∫ f · g_c N_a √g dx² dx³ with
+        g₂ = ∂₂X̄, g₃ = ∂₃X̄ (2 × 2 Gauss points per cell)."""
         Q = self._quad
-        P = self.chart.X(Q["x2"], Q["x3"])
-        fv = np.asarray(f(P[0], P[1]), float)
+        fv = np.asarray(f(Q["x2"], Q["x3"]), float)
         T, Nrm = self.chart.frame(Q["x2"].ravel())
         psi = self.chart.psi(Q["x2"], Q["x3"])[0]
         T = T.reshape((2,) + psi.shape)
@@ -244,6 +245,23 @@ class ElasticBody:
         T32 = self.mu * (psi.ravel() ** 2 * (D3 @ u2) + D2 @ u3)
         sel = g.row(row)
         return dict(T33=T33[sel], T32=T32[sel], shear=T32[sel] / psi.ravel()[sel])
+
+    def reaction_traction(self, U, F_other=None, row: int = -1) -> dict:
+        """Variationally consistent traction on a grid row: the nodal reaction
+        r = K U - F_other (F_other: all loads except those on that row) on the row's DOFs,
+        divided by the arc-length weights. Second-order accurate inside the row (the
+        finite-difference :meth:`traction_trace` is first order: it differentiates nodal values
+        that are only O(h²) accurate). Returns the physical normal and tangential tractions that
+        the row receives (N/m², σ·N and σ·T for the top row)."""
+        g = self.grid
+        r = self.K @ np.asarray(U, float).ravel()
+        if F_other is not None:
+            r = r - F_other
+        sel = g.row(row)
+        x3v = g.x3[row]
+        psi = self.chart.psi(g.x2, np.full(g.N2, x3v))[0]
+        arc = psi * g.weights2()
+        return dict(normal=r[sel + g.n_nodes] / arc, tangential=r[sel] / (psi * arc))
 
 
 def lame(E: float, nu: float) -> tuple[float, float]:

@@ -26,14 +26,14 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.sparse.linalg import spsolve
-from skfem import (Basis, ElementQuad1, ElementQuad2, ElementVector, FacetBasis, LinearForm,
-                   MeshQuad1, MeshQuad2, asm, condense)
+from skfem import (Basis, BilinearForm, ElementQuad1, ElementQuad2, ElementVector, FacetBasis,
+                   LinearForm, MeshQuad1, MeshQuad2, asm, condense)
 from skfem.helpers import dot
-from skfem.models.elasticity import lame_parameters, linear_elasticity
+from skfem.models.elasticity import lame_parameters
 
 from shellfriction.geometry import Ellipse, FoundationChart
 
-__all__ = ["CartesianSolution", "solve_cartesian_foundation"]
+__all__ = ["CartesianSolution", "plane_strain_form", "solve_cartesian_foundation"]
 
 
 class CartesianSolution:
@@ -55,22 +55,30 @@ class CartesianSolution:
         The full solution vector (clamped dofs included, equal to zero).
     order : int
         Polynomial order of the elements (1 or 2).
+    load : ndarray
+        The assembled load vector (surface tractions and body force) in the dofs of ``basis``
+        (see :meth:`total_load`).
     """
 
-    def __init__(self, x2, x3, basis, u, order):
+    def __init__(self, x2, x3, basis, u, order, load):
         self.x2, self.x3 = x2, x3
-        self.basis, self.u, self.order = basis, u, order
+        self.basis, self.u, self.order, self.load = basis, u, order, load
         n2, n3 = len(x2), len(x3)
         self.U = u[basis.nodal_dofs].reshape(2, n2, n3)
         self.P = basis.mesh.p[:, :n2 * n3].reshape(2, n2, n3)
         self._comp = [u[idx] for idx in basis.split_indices()]   # scalar dof order
-        self._sdofs = basis.elem.elem.__class__()               # the scalar element
-        self._edofs = Basis(basis.mesh, self._sdofs, intorder=1).element_dofs
+        self._selem = basis.elem.elem                            # the scalar element
+        self._edofs = Basis(basis.mesh, self._selem, intorder=1).element_dofs
 
     @property
     def ndofs(self) -> int:
         """Number of degrees of freedom (clamped ones included)."""
         return self.u.size
+
+    def total_load(self) -> np.ndarray:
+        """Total applied force (F_y, F_z) per unit depth (N/m): the load vector summed per
+        Cartesian component (the shape functions sum to one)."""
+        return np.array([self.load[idx].sum() for idx in self.basis.split_indices()])
 
     def at(self, x2, x3) -> np.ndarray:
         """Evaluate the finite-element displacement at parameter points.
@@ -104,9 +112,29 @@ class CartesianSolution:
         ref = np.array([(q2 - self.x2[i]) / h2, (q3 - self.x3[j]) / h3])
         cells = i * (n3 - 1) + j
         dofs = self._edofs[:, cells]                      # (nbfun, npts)
-        phi = np.array([self._sdofs.lbasis(ref, k)[0] for k in range(dofs.shape[0])])
+        phi = np.array([self._selem.lbasis(ref, k)[0] for k in range(dofs.shape[0])])
         out = np.array([np.sum(phi * c[dofs], axis=0) for c in self._comp])
         return out.reshape((2,) + shape)
+
+
+def _field(values, shape):
+    """Stack a user callable's two Cartesian components, broadcast to ``shape``."""
+    return np.array([np.broadcast_to(np.asarray(c, float), shape) for c in values])
+
+
+def plane_strain_form(lam, mu):
+    """The bilinear form ∫ σ(u) : ε(v) = ∫ λ div u div v + 2μ ε(u) : ε(v), written out in
+    Cartesian components (equal to ``skfem.models.elasticity.linear_elasticity(lam, mu)``, about
+    ten times faster to assemble)."""
+
+    @BilinearForm
+    def form(u, v, w):
+        du, dv = u.grad, v.grad
+        shear = (du[0, 1] + du[1, 0]) * (dv[0, 1] + dv[1, 0])
+        return (lam * (du[0, 0] + du[1, 1]) * (dv[0, 0] + dv[1, 1])
+                + 2.0 * mu * (du[0, 0] * dv[0, 0] + du[1, 1] * dv[1, 1] + 0.5 * shear))
+
+    return form
 
 
 def _structured_mesh(chart, n2, n3, order):
@@ -173,9 +201,10 @@ def solve_cartesian_foundation(a, b, L, E_bar, nu_bar, t_T, t_N, n2, n3, *, orde
     chart.check()
     x2, x3, pmesh, mesh, facets = _structured_mesh(chart, n2, n3, order)
     selem = ElementQuad2() if order == 2 else ElementQuad1()
-    basis = Basis(mesh, ElementVector(selem))
+    # 4×4 Gauss points for Q2 (3×3 already keeps the optimal rate on the curved elements)
+    basis = Basis(mesh, ElementVector(selem), intorder=2 * order + 3)
     lam, mu = lame_parameters(E_bar, nu_bar)
-    K = asm(linear_elasticity(lam, mu), basis)
+    K = asm(plane_strain_form(lam, mu), basis)
     F = np.zeros(basis.N)
     qf = facet_intorder if facet_intorder is not None else 4 * order + 4
 
@@ -185,22 +214,23 @@ def solve_cartesian_foundation(a, b, L, E_bar, nu_bar, t_T, t_N, n2, n3, *, orde
 
     # top traction: x2 at the quadrature points from the same facets of the parameter mesh
     ftop = FacetBasis(mesh, basis.elem, facets=facets["top"], intorder=qf)
-    x2q = FacetBasis(pmesh, ElementQuad1(), facets=facets["top"],
-                     intorder=qf).global_coordinates().value[0]
+    pbasis = FacetBasis(pmesh, ElementQuad1(), facets=facets["top"], intorder=qf)
+    x2q = np.asarray(pbasis.global_coordinates())[0]
     T, N = chart.frame(x2q.ravel())
     tT, tN = (np.broadcast_to(np.asarray(f(x2q.ravel()), float), x2q.size) for f in (t_T, t_N))
     g = (tT * T + tN * N).reshape((2,) + x2q.shape)
     F += asm(load, ftop, g=g)
     if side_traction is not None:
         fs = FacetBasis(mesh, basis.elem, facets=facets["sides"], intorder=qf)
-        xs = fs.global_coordinates().value
-        F += asm(load, fs, g=np.asarray(side_traction(xs[0], xs[1], fs.normals.value), float))
+        xs = np.asarray(fs.global_coordinates())
+        gs = side_traction(xs[0], xs[1], np.asarray(fs.normals))
+        F += asm(load, fs, g=_field(gs, xs[0].shape))
     if body_force is not None:
-        xb = basis.global_coordinates().value
-        F += asm(load, basis, g=np.asarray(body_force(xb[0], xb[1]), float))
+        xb = np.asarray(basis.global_coordinates())
+        F += asm(load, basis, g=_field(body_force(xb[0], xb[1]), xb[0].shape))
 
     D = basis.get_dofs(facets["inner"]).all()
     A, rhs, u, I = condense(K, F, D=D)
     u = u.copy()
-    u[I] = spsolve(A.tocsc(), rhs)
-    return CartesianSolution(x2, x3, basis, u, order)
+    u[I] = spsolve(A.tocsc(), rhs, permc_spec="MMD_AT_PLUS_A")  # SuperLU
+    return CartesianSolution(x2, x3, basis, u, order, F)
