@@ -1,0 +1,122 @@
+"""Model A: optimality of the discrete solution, limits, symmetry, a library cross-check."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from test_shell import make_case
+from shellfriction import shell_model
+from shellfriction.solvers.friction_qp import solve_friction_qp
+
+
+@pytest.fixture(scope="module")
+def fig4_coarse():
+    case = make_case(N2=81, N3=21)
+    return case, shell_model.assemble(case), shell_model.solve(case)
+
+
+def test_kkt_conditions_of_the_discrete_solution(fig4_coarse):
+    """Feasibility, multiplier sign, complementarity and stationarity, recomputed here from the
+    assembled K, f, G (not from the solver's own report)."""
+    case, sys_, res = fig4_coarse
+    u = res.u.reshape(-1)[sys_.free]
+    r = sys_.G @ u
+    stat = sys_.K @ u - sys_.f
+    # multipliers recovered independently by least squares on the active rows
+    act = r > -1e-12 * np.abs(u).max()
+    Ga = sys_.G[act].toarray()
+    mu_a, *_ = np.linalg.lstsq(Ga.T, -stat, rcond=None)
+    fs = np.abs(sys_.f).max()
+    assert r.max() <= 1e-12 * np.abs(u).max()                    # primal feasibility
+    assert mu_a.min() >= -1e-9 * fs                               # dual feasibility
+    assert np.abs(stat + Ga.T @ mu_a).max() <= 1e-9 * fs          # stationarity
+    mu = np.zeros(r.size)
+    mu[act] = mu_a
+    assert np.abs(mu * r).max() <= 1e-12 * fs * np.abs(u).max()   # complementarity
+    # the states are the active set, and the solver's multipliers agree
+    assert np.array_equal(res.contact["state"].astype(bool), act.reshape(-1, 2).any(1))
+    np.testing.assert_allclose(res.contact["multiplier"], mu.reshape(-1, 2).sum(1),
+                               atol=1e-8 * fs)
+    assert act.sum() > 0 and (~act).sum() > 0
+
+
+def test_constrained_energy_not_below_bonded_and_minimal(fig4_coarse):
+    """J(u) ≥ J(u_bonded), and no feasible perturbation lowers J (random feasible directions)."""
+    case, sys_, res = fig4_coarse
+    K, f, G = sys_.K, sys_.f, sys_.G
+    J = lambda v: 0.5 * v @ (K @ v) - f @ v
+    u = res.u.reshape(-1)[sys_.free]
+    ub = res.u_bonded.reshape(-1)[sys_.free]
+    assert J(u) >= J(ub)
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        d = rng.standard_normal(u.size) * np.abs(u).max() * 1e-2
+        for t in (1.0, 0.1, 0.01):
+            v = u + t * d
+            if (G @ v).max() <= 0:
+                assert J(v) >= J(u) - 1e-14 * abs(J(u))
+
+
+def test_large_friction_gives_the_bonded_solution():
+    res = shell_model.solve(make_case(N2=41, N3=11, nu_F=1e3))
+    assert res.contact["state"].sum() == 0
+    np.testing.assert_allclose(res.u, res.u_bonded, rtol=0, atol=1e-15)
+
+
+def test_small_friction_activates_the_cone():
+    res = shell_model.solve(make_case(N2=41, N3=11, nu_F=0.1))
+    assert res.contact["state"].mean() > 0.5
+
+
+def test_equal_end_tractions_give_a_mirror_symmetric_solution():
+    res = shell_model.solve(make_case(N2=61, N3=13, b=2.7))
+    u2, u3 = res.u[0], res.u[1]
+    scale = np.abs(res.u).max()
+    np.testing.assert_allclose(u2, -u2[::-1], atol=1e-10 * scale)
+    np.testing.assert_allclose(u3, u3[::-1], atol=1e-10 * scale)
+    assert np.array_equal(res.contact["state"], res.contact["state"][::-1])
+
+
+def test_unequal_tractions_break_symmetry_towards_the_stronger_end():
+    res = shell_model.solve(make_case(N2=61, N3=13, tau_max=3.0))
+    u2 = res.contact["u2"]
+    assert abs(u2[-1]) > abs(u2[0])
+
+
+def test_active_set_matches_dense_nnls_and_clarabel():
+    """The default solver, the dense exact LCP (Lawson–Hanson) and an interior-point library
+    (clarabel) agree on a small grid."""
+    clarabel = pytest.importorskip("clarabel")
+    case = make_case(N2=31, N3=9)
+    sys_ = shell_model.assemble(case)
+    a = solve_friction_qp(sys_.K, sys_.f, sys_.G)
+    b = solve_friction_qp(sys_.K, sys_.f, sys_.G, method="nnls")
+    scale = np.abs(a.u).max()
+    np.testing.assert_allclose(a.u, b.u, atol=1e-11 * scale)
+    np.testing.assert_array_equal(a.active, b.active)
+    # clarabel on the scaled problem (u = s w, unit-size data), upper triangle of P
+    sc = np.abs(a.u_bonded).max()
+    Ks = sys_.K * sc * sc
+    kn = abs(Ks).max()
+    P = sp.csc_matrix(sp.triu(Ks / kn))
+    A = sp.csc_matrix(sys_.G)
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-12
+    settings.tol_ktratio = 1e-10
+    sol = clarabel.DefaultSolver(P, -sys_.f * sc / kn, A, np.zeros(A.shape[0]),
+                                 [clarabel.NonnegativeConeT(A.shape[0])], settings).solve()
+    assert str(sol.status) == "Solved"
+    uc = np.array(sol.x) * sc
+    zc = np.array(sol.z) * kn / sc
+    assert np.abs(uc - a.u).max() <= 1e-8 * scale
+    assert np.abs(zc - a.mu).max() <= 1e-6 * np.abs(a.mu).max()
+
+
+def test_limiting_intervals_are_runs_of_limiting_nodes(fig4_coarse):
+    _, _, res = fig4_coarse
+    x2, st = res.contact["x2"], res.contact["state"]
+    for lo, hi in res.limiting_intervals():
+        sel = (x2 >= lo) & (x2 <= hi)
+        assert st[sel].all()
+    assert sum(((x2 >= lo) & (x2 <= hi)).sum() for lo, hi in res.limiting_intervals()) == st.sum()
