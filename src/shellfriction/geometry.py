@@ -269,7 +269,7 @@ class FoundationChart:
         outward normal (-z', y')/φ), or if ψ̄₂ ≤ 0 somewhere (the inner offset curve x³ = -L reaches
         the centres of curvature: L κ ≥ 1). Returns the report otherwise.
         """
-        x2 = np.linspace(-HALF_PI, HALF_PI, n)
+        x2 = _sample_x2(n)
         c = self.curve(x2)
         if not np.all(np.isfinite(c["phi"])) or np.min(c["phi"]) <= 0:
             raise GeometryError("the profile is not regular: |σ'| vanishes on [-π/2, π/2]")
@@ -292,12 +292,18 @@ class FoundationChart:
     def condition_1(self, h: float, tol: float = 0.25, n: int = 2001) -> "ConditionReport":
         """The paper's Condition 1, 0 ≤ h²K < hH ≪ 1, with "≪ 1" read as max hH ≤ tol."""
         h = check_positive("h", h, "m")
-        s = self.shell(np.linspace(-HALF_PI, HALF_PI, n))
+        s = self.shell(_sample_x2(n))
         hH = h * s["H"]
         h2K = h * h * s["K"]
         holds = bool(np.all(h2K >= 0) and np.all(h2K < hH))
         return ConditionReport(max_hH=float(hH.max()), min_hH=float(hH.min()), tol=tol,
                                holds=holds, small=bool(hH.max() <= tol))
+
+
+def _sample_x2(n: int) -> np.ndarray:
+    """n uniform samples of [-π/2, π/2] plus the exact points -π/2, 0, π/2 (where the ellipse
+    has its curvature extremes), whatever the parity of n."""
+    return np.union1d(np.linspace(-HALF_PI, HALF_PI, int(n)), [-HALF_PI, 0.0, HALF_PI])
 
 
 @dataclass(frozen=True)
