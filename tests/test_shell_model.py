@@ -89,11 +89,16 @@ def test_active_set_matches_dense_nnls_and_clarabel():
     clarabel = pytest.importorskip("clarabel")
     case = make_case(N2=31, N3=9)
     sys_ = shell_model.assemble(case)
-    a = solve_friction_qp(sys_.K, sys_.f, sys_.G)
+    a = solve_friction_qp(sys_.K, sys_.f, sys_.G, method="active-set")
     b = solve_friction_qp(sys_.K, sys_.f, sys_.G, method="nnls")
+    contact, interior = sys_.orderings()
+    c = solve_friction_qp(sys_.K, sys_.f, sys_.G, contact=contact, interior_order=interior)
+    assert c.method.startswith("condensed")
     scale = np.abs(a.u).max()
     np.testing.assert_allclose(a.u, b.u, atol=1e-11 * scale)
+    np.testing.assert_allclose(a.u, c.u, atol=1e-10 * scale)
     np.testing.assert_array_equal(a.active, b.active)
+    np.testing.assert_array_equal(a.active, c.active)
     # clarabel on the scaled problem (u = s w, unit-size data), upper triangle of P
     sc = np.abs(a.u_bonded).max()
     Ks = sys_.K * sc * sc
@@ -111,6 +116,19 @@ def test_active_set_matches_dense_nnls_and_clarabel():
     zc = np.array(sol.z) * kn / sc
     assert np.abs(uc - a.u).max() <= 1e-8 * scale
     assert np.abs(zc - a.mu).max() <= 1e-6 * np.abs(a.mu).max()
+
+
+def test_condensed_schur_complement_equals_the_dense_one():
+    """The trailing block of the contact-last factorisation is K_cc - K_ci K_ii⁻¹ K_ic."""
+    from shellfriction.solvers.schur import CondensedFactor
+
+    sys_ = shell_model.assemble(make_case(N2=21, N3=7, b=2.6))
+    contact, interior = sys_.orderings()
+    S = CondensedFactor(sys_.K, interior, contact).schur()
+    K = sys_.K.toarray()
+    Kcc, Kci, Kii = K[np.ix_(contact, contact)], K[np.ix_(contact, interior)], K[np.ix_(interior, interior)]
+    S_ref = Kcc - Kci @ np.linalg.solve(Kii, Kci.T)
+    np.testing.assert_allclose(S, S_ref, atol=1e-9 * np.abs(S_ref).max())
 
 
 def test_limiting_intervals_are_runs_of_limiting_nodes(fig4_coarse):

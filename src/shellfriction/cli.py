@@ -182,14 +182,31 @@ def cmd_plot(ns):
         table_path = path / "table.csv"
         if not table_path.exists():
             raise ParameterError("path", str(path), "a sweep directory containing table.csv")
-        with open(table_path) as fh:
-            rows = list(csv.DictReader(fh))
-        manifest = json.loads((path / "manifest.json").read_text()) if (path / "manifest.json").exists() else {}
-        param = manifest.get("param", "value")
-        table = {"values": [float(r["values"]) for r in rows],
-                 "rel_u2": [float(r["rel_u2"]) if r.get("rel_u2") not in (None, "", "None") else None for r in rows],
-                 "rel_u3": [float(r["rel_u3"]) if r.get("rel_u3") not in (None, "", "None") else None for r in rows]}
-        out = plot.plot_sweep(table, (ns.out or path) / f"sweep_{param}", param,
+
+        def num(v):
+            return None if v in (None, "", "None") else float(v)
+
+        try:
+            with open(table_path, newline="") as fh:
+                reader = csv.DictReader(fh)
+                rows, header = list(reader), list(reader.fieldnames or [])
+            manifest = (json.loads((path / "manifest.json").read_text())
+                        if (path / "manifest.json").exists() else {})
+            # SweepResult.to_csv names the x column after the swept parameter (first column)
+            param = manifest.get("param") or (header[0] if header else "value")
+            xcol = next((k for k in ("values", param) if k in header), None)
+            if xcol is None:
+                raise ValueError(f"table.csv has no {param!r} column")
+            table = {"values": [num(r.get(xcol)) for r in rows],
+                     "rel_u2": [num(r.get("rel_u2")) for r in rows],
+                     "rel_u3": [num(r.get("rel_u3")) for r in rows]}
+        except (OSError, ValueError, AttributeError) as exc:
+            why = (str(exc).splitlines() or [""])[0]
+            raise ParameterError("path", str(path), "a sweep directory written by "
+                                 "'shellfriction sweep'", why) from None
+        outdir = ns.out or path
+        outdir.mkdir(parents=True, exist_ok=True)   # plot_sweep expects an existing directory
+        out = plot.plot_sweep(table, outdir / f"sweep_{param}", param,
                               log=param in ("nu_F", "delta_h", "delta_E"))
     else:
         from .io import read_netcdf
@@ -211,8 +228,40 @@ def cmd_paper(ns):
               progress=not ns.quiet)
 
 
+def _pin_blas():
+    """One BLAS thread unless the user asked for more: on small machines oversubscribed BLAS
+    threads made the dense contact-row QP 5-40x slower (measured; see benchmarks/)."""
+    if "SHELLFRICTION_BLAS_THREADS" in os.environ:
+        n = int(os.environ["SHELLFRICTION_BLAS_THREADS"])
+    else:
+        n = 1
+    try:
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(limits=n, user_api="blas")
+    except ImportError:  # pragma: no cover - a declared dependency
+        pass
+
+
 COMMANDS = {"solve": cmd_solve, "compare": cmd_compare, "sweep": cmd_sweep, "plot": cmd_plot,
             "paper": cmd_paper}
+
+
+class _StderrHandler(logging.StreamHandler):
+    """A handler writing to the *current* ``sys.stderr`` (not the one at the first call of
+    :func:`main`), so that repeated in-process calls with a redirected stderr (pytest's capsys,
+    notebooks) do not write to a stale, possibly closed, stream."""
+
+    def __init__(self):
+        logging.Handler.__init__(self)
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value):             # StreamHandler.setStream assigns it; ignore
+        pass
 
 
 def main(argv=None) -> int:
@@ -220,13 +269,14 @@ def main(argv=None) -> int:
     ns = ap.parse_args(argv)
     level = logging.ERROR if ns.quiet else (logging.DEBUG if ns.verbose else logging.INFO)
     if not log.handlers:                 # configure our logger only (not the root: libraries
-        h = logging.StreamHandler(sys.stderr)   # such as fontTools log at INFO)
+        h = _StderrHandler()             # such as fontTools log at INFO)
         h.setFormatter(logging.Formatter("%(message)s"))
         log.addHandler(h)
         log.propagate = False
     log.setLevel(level)
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
+        os.environ.setdefault(var, "1")        # inherited by sweep workers
+    _pin_blas()
     try:
         return int(COMMANDS[ns.command](ns) or 0)
     except ParameterError as exc:
@@ -245,11 +295,20 @@ def main(argv=None) -> int:
         print(f"shellfriction: error: {exc}", file=sys.stderr)
         return 2
     except ImportError as exc:
+        if ns.verbose:
+            raise
         print(f"shellfriction: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("shellfriction: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:             # e.g. a singular factorisation for extreme parameters:
+        if ns.verbose:                   # still one line and no traceback unless --verbose
+            raise
+        msg = (str(exc).splitlines() or [""])[0]
+        print(f"shellfriction: failed: {type(exc).__name__}: {msg} (rerun with --verbose for "
+              "the traceback)", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

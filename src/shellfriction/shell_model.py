@@ -46,6 +46,18 @@ class ShellSystem:
     top: np.ndarray             # full DOF indices of the contact row, [u² row, u³ row]
     cone: DisplacementCone
 
+    def orderings(self):
+        """(contact, interior_order) in free-DOF indices: the contact row last, every other
+        free node in geometric nested-dissection order, both components of a node together."""
+        from .solvers.schur import nested_dissection
+
+        g = self.body.grid
+        nodes = nested_dissection(g.N2, g.N3 - 2)            # rows 1 .. N3-2
+        i2, i3 = np.divmod(nodes, g.N3 - 2)
+        full = i2 * g.N3 + (i3 + 1)
+        dofs = np.column_stack([full, full + g.n_nodes]).ravel()
+        return np.searchsorted(self.free, self.top), np.searchsorted(self.free, dofs)
+
     def expand(self, Ufree) -> np.ndarray:
         U = np.zeros(self.body.n_dofs)
         U[self.free] = Ufree
@@ -72,12 +84,17 @@ def assemble(case) -> ShellSystem:
                        free=free, top=top, cone=cone)
 
 
-def solve(case, *, method: str = "active-set", sparse_method: str = "auto") -> Result:
-    """Solve Model A exactly; see the module docstring. Returns a :class:`Result`."""
+def solve(case, *, method: str = "condensed", sparse_method: str = "auto") -> Result:
+    """Solve Model A exactly; see the module docstring. Returns a :class:`Result`.
+
+    ``method``: "condensed" (default: one factorisation carrying the contact-row Schur
+    complement, then a dense QP), "active-set" (sparse PDAS) or "nnls" (dense LCP)."""
     t0 = time.perf_counter()
     sys_ = assemble(case)
     t_asm = time.perf_counter() - t0
-    qp = solve_friction_qp(sys_.K, sys_.f, sys_.G, method=method, sparse_method=sparse_method)
+    contact, interior = sys_.orderings() if method == "condensed" else (None, None)
+    qp = solve_friction_qp(sys_.K, sys_.f, sys_.G, method=method, sparse_method=sparse_method,
+                           contact=contact, interior_order=interior)
     U = sys_.expand(qp.u)
     Ub = sys_.expand(qp.u_bonded)
     body, grid = sys_.body, sys_.body.grid

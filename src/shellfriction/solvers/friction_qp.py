@@ -44,6 +44,46 @@ class QPResult:
     status: str = "converged"
 
 
+def _finish(K, f, G, u, mu, u0, it, method, history, n_solves, timings) -> QPResult:
+    active = mu > 0
+    kkt = kkt_residuals(K, f, G, u, mu)
+    res = QPResult(u=u, mu=mu, active=active, u_bonded=u0, iterations=it, method=method,
+                   history=history, kkt=kkt, n_solves=n_solves, timings=timings)
+    worst = max(kkt.values())
+    if not np.isfinite(worst) or worst > 1e-6:
+        res.status = "failed"
+        raise ConvergenceError(
+            f"friction QP: KKT residuals {kkt} exceed 1e-6 after {it} iterations ({method}); "
+            "the stiffness may be singular (is a boundary clamped?)", res)
+    return res
+
+
+def _solve_condensed(K, f, G, contact, interior_order) -> QPResult:
+    from .schur import CondensedFactor, solve_condensed_qp
+
+    t0 = time.perf_counter()
+    G = sp.csr_matrix(G)
+    contact = np.asarray(contact)
+    n = K.shape[0]
+    if interior_order is None:
+        interior_order = np.setdiff1d(np.arange(n), contact)
+    Gc = G[:, contact].toarray()
+    if not np.isin(G.indices, contact).all():
+        raise ValueError("G must act on the contact unknowns only")
+    F = CondensedFactor(K, interior_order, contact)
+    t_fact = time.perf_counter() - t0
+    S = F.schur()
+    u0 = F.solve(f)
+    t_s = time.perf_counter()
+    w, mu, active, it, hist, meth = solve_condensed_qp(S, u0[contact], Gc)
+    t_qp = time.perf_counter() - t_s
+    A = np.flatnonzero(mu > 0)
+    u = u0 - F.solve(G[A].T @ mu[A]) if A.size else u0.copy()
+    timings = dict(factorisation=t_fact, schur=t_s - t0 - t_fact, dense_qp=t_qp,
+                   total=time.perf_counter() - t0)
+    return _finish(K, f, G, u, mu, u0, it, "condensed+" + meth, hist, F.n_solves, timings)
+
+
 def kkt_residuals(K, f, G, u, mu) -> dict:
     """Scaled KKT residuals of (u, μ): feasibility max(Gu)₊, dual feasibility max(-μ)₊,
     complementarity max|μ ⊙ Gu|, stationarity ‖Ku - f + Gᵀμ‖∞ (relative to ‖f‖∞ + ‖Gᵀμ‖∞)."""
@@ -57,16 +97,26 @@ def kkt_residuals(K, f, G, u, mu) -> dict:
                 stationarity=float(np.abs(stat).max() / fscale))
 
 
-def solve_friction_qp(K, f, G, *, max_iter: int = 60, method: str = "active-set",
-                      factor: Factor | None = None, sparse_method: str = "auto") -> QPResult:
+def solve_friction_qp(K, f, G, *, max_iter: int = 60, method: str = "auto",
+                      factor: Factor | None = None, sparse_method: str = "auto",
+                      contact=None, interior_order=None) -> QPResult:
     """Solve min ½uᵀKu - fᵀu s.t. Gu ≤ 0 exactly.
 
     Parameters
     ----------
     K : (n, n) sparse SPD;  f : (n,);  G : (m, n) sparse, full row rank.
-    method : "active-set" (default) or "nnls" (dense exact LCP, for cross-checks).
-    factor : an existing factorisation of K to reuse.
+    method : "condensed" (the default when ``contact`` is given: one contact-last factorisation
+        carrying the Schur complement, then a dense QP on the contact row, see
+        :mod:`solvers.schur`), "active-set" (sparse PDAS with lazily computed constraint
+        columns), or "nnls" (dense exact LCP, for cross-checks).
+    contact : indices of the unknowns that G touches; interior_order : a fill-reducing order of
+        the others (e.g. :func:`solvers.schur.nested_dissection`).
+    factor : an existing factorisation of K to reuse (active-set / nnls).
     """
+    if method == "auto":
+        method = "condensed" if contact is not None else "active-set"
+    if method == "condensed":
+        return _solve_condensed(K, f, G, contact, interior_order)
     t0 = time.perf_counter()
     G = sp.csr_matrix(G)
     F = factor if factor is not None else Factor(K, sparse_method)
@@ -89,7 +139,6 @@ def solve_friction_qp(K, f, G, *, max_iter: int = 60, method: str = "active-set"
     A = np.flatnonzero(r0 > 0)
     mu = np.zeros(m)
     it = 0
-    status = "converged"
     used = method
     if method == "active-set":
         seen = set()
@@ -131,17 +180,5 @@ def solve_friction_qp(K, f, G, *, max_iter: int = 60, method: str = "active-set"
                             min_multiplier=float(mu.min())))
     A = np.flatnonzero(mu > 0)
     u = u0 - F.solve(G[A].T @ mu[A]) if A.size else u0.copy()
-    active = np.zeros(m, bool)
-    active[A] = True
-    kkt = kkt_residuals(K, f, G, u, mu)
-    res = QPResult(u=u, mu=mu, active=active, u_bonded=u0, iterations=it, method=used,
-                   history=history, kkt=kkt, n_solves=F.n_solves,
-                   timings=dict(factorisation=t_fact, total=time.perf_counter() - t0),
-                   status=status)
-    worst = max(kkt.values())
-    if not np.isfinite(worst) or worst > 1e-6:
-        res.status = "failed"
-        raise ConvergenceError(
-            f"friction QP: KKT residuals {kkt} exceed 1e-6 after {it} iterations ({used}); "
-            "the stiffness may be singular (is a boundary clamped?)", res)
-    return res
+    return _finish(K, f, G, u, mu, u0, it, used, history, F.n_solves,
+                   dict(factorisation=t_fact, total=time.perf_counter() - t0))

@@ -1,0 +1,148 @@
+"""A small generic damped Newton method for (semi)smooth nonlinear systems R(x) = 0.
+
+Used by Model B (:mod:`shellfriction.two_body`), whose residual is piecewise smooth (the
+Kikuchi–Oden branches and the positive part of the normal force): the "Jacobian" supplied by the
+caller is then an element of the generalised (Clarke) Jacobian, and the method is a semismooth
+Newton method, locally quadratic once the branch partition has settled.
+
+Globalisation: a backtracking (Armijo) line search on the merit ``norm(R)``; when no trial step
+length decreases the merit, the trial with the smallest merit is taken (a non-monotone escape from
+kinks, still bounded by ``max_iter``). Convergence needs ``norm(R) < tol`` and, if ``state`` is
+given, the same ``state(x)`` (e.g. a branch partition) at the last two iterates.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spl
+
+
+@dataclass
+class NewtonResult:
+    """Outcome of :func:`newton`.
+
+    ``history`` holds the merit ``norm(R)`` of every iterate, starting with ``x0`` (so
+    ``len(history) == iterations + 1``); ``steps`` the accepted step length of each iteration.
+    """
+
+    x: np.ndarray
+    iterations: int
+    history: list
+    converged: bool
+    message: str = ""
+    steps: list = field(default_factory=list)
+    n_factorisations: int = 0
+    n_residuals: int = 0
+    seconds: float = 0.0
+    timings: dict = field(default_factory=dict)
+
+
+def sparse_lu_solve(J, b):
+    """Default linear solver: SuperLU with partial pivoting (any nonsingular J, not only SPD)."""
+    if sp.issparse(J):
+        lu = spl.splu(sp.csc_matrix(J), permc_spec="COLAMD")
+        return lu.solve(b)
+    return np.linalg.solve(np.asarray(J), b)
+
+
+def newton(residual_and_jacobian: Callable, x0, *, tol: float = 1e-10, max_iter: int = 50,
+           norm: Callable = np.linalg.norm, line_search: bool = True,
+           state: Callable | None = None, linear_solver: Callable | None = None,
+           armijo: float = 1e-4, min_step: float = 2.0**-10) -> NewtonResult:
+    """Damped Newton iteration for R(x) = 0.
+
+    Parameters
+    ----------
+    residual_and_jacobian : callable
+        ``residual_and_jacobian(x, jacobian=True) -> (R, J)``; with ``jacobian=False`` it may
+        return ``(R, None)`` (used for line-search trials). J may be sparse or dense.
+    x0 : array
+        Initial guess.
+    tol : float
+        Convergence when ``norm(R) < tol`` (and ``state`` unchanged, see below).
+    max_iter : int
+        Budget of Newton steps (each one linear solve).
+    norm : callable
+        Merit function on residual vectors (e.g. a scaled norm).
+    line_search : bool
+        Backtracking on ``norm(R)`` (halving, Armijo constant ``armijo``, down to ``min_step``).
+    state : callable, optional
+        ``state(x) -> hashable``; convergence also requires ``state`` equal at the last two
+        iterates (for piecewise-smooth residuals: the branch partition no longer changes).
+    linear_solver : callable, optional
+        ``linear_solver(J, b) -> dx``; default :func:`sparse_lu_solve`.
+
+    Returns
+    -------
+    NewtonResult (never raises on non-convergence: check ``converged``).
+    """
+    t0 = time.perf_counter()
+    solve = linear_solver or sparse_lu_solve
+    x = np.array(x0, float, copy=True)
+    R, J = residual_and_jacobian(x, jacobian=True)
+    n_res = 1
+    r = float(norm(R))
+    history, steps = [r], []
+    st = state(x) if state is not None else None
+    t_lin = 0.0
+    n_fact = 0
+    if not np.isfinite(r):
+        return NewtonResult(x, 0, history, False, "non-finite residual at the initial guess",
+                            n_residuals=n_res, seconds=time.perf_counter() - t0)
+    if r < tol:
+        return NewtonResult(x, 0, history, True, "initial guess already converged",
+                            n_residuals=n_res, seconds=time.perf_counter() - t0)
+    message = f"no convergence in {max_iter} iterations"
+    converged = False
+    it = 0
+    for it in range(1, max_iter + 1):
+        t1 = time.perf_counter()
+        try:
+            dx = solve(J, -R)
+        except (RuntimeError, np.linalg.LinAlgError) as exc:
+            message = f"linear solve failed at iteration {it}: {exc}"
+            it -= 1
+            break
+        n_fact += 1
+        t_lin += time.perf_counter() - t1
+        if not np.all(np.isfinite(dx)):
+            message = f"non-finite Newton step at iteration {it} (singular Jacobian)"
+            it -= 1
+            break
+        alpha, best = 1.0, None
+        while True:
+            xt = x + alpha * dx
+            Rt, _ = residual_and_jacobian(xt, jacobian=False)
+            n_res += 1
+            rt = float(norm(Rt))
+            if best is None or rt < best[0]:
+                best = (rt, alpha, xt, Rt)
+            if (not line_search) or rt <= (1.0 - armijo * alpha) * r:
+                break
+            alpha *= 0.5
+            if alpha < min_step:
+                break
+        rt, alpha, xt, Rt = best
+        x = xt
+        R, J = residual_and_jacobian(x, jacobian=True)
+        n_res += 1
+        r = float(norm(R))
+        history.append(r)
+        steps.append(alpha)
+        st_new = state(x) if state is not None else None
+        if not np.isfinite(r):
+            message = f"non-finite residual at iteration {it}"
+            break
+        if r < tol and (state is None or st_new == st):
+            converged, message = True, f"converged in {it} iterations"
+            break
+        st = st_new
+    return NewtonResult(x=x, iterations=it, history=history, converged=converged,
+                        message=message, steps=steps, n_factorisations=n_fact,
+                        n_residuals=n_res, seconds=time.perf_counter() - t0,
+                        timings=dict(linear_solves=t_lin))
