@@ -24,7 +24,8 @@ x, t = S.symbols("x2 x3", real=True)
 
 
 def exact_field(L):
-    """A smooth, non-symmetric field vanishing on x³ = -L with ∂₂u³(±π/2, 0) = 0."""
+    """A smooth, non-symmetric field vanishing on x³ = -L with ∂₂u³(±π/2, 0) = 0 (L < 0 gives a
+    field vanishing on the line x³ = |L| above the contact curve, for the overlying body)."""
     u2 = (t + L) * (S.Rational(1, 5) + S.Rational(3, 10) * S.sin(x) + S.cos(x) / 10) * (1 + t / 3)
     u3 = (t + L) * (S.Rational(1, 2) + S.Rational(3, 10) * S.cos(2 * x)
                     + S.Rational(1, 5) * S.sin(x) ** 3) * (1 - t / 4)
@@ -69,7 +70,7 @@ def foundation_loads(a, b, L, lam, mu):
         return lambda X2, X3: np.array([np.broadcast_to(c, np.shape(X2)) for c in fn(X2, X3)],
                                        float)
 
-    return dict(f=vec(lf), top=vec(lt), right=vec(ls),
+    return dict(f=vec(lf), top=vec(lt), bottom=lambda X2, X3: -vec(lt)(X2, X3), right=vec(ls),
                 left=lambda X2, X3: -vec(ls)(X2, X3), u=vec(lu), U=vec(lU))
 
 

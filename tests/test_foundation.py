@@ -135,3 +135,27 @@ def test_traction_traces_converge_to_the_exact_stress():
     assert observed_order(hs, es) >= 0.9, es
     assert observed_order(hs, rn) >= 1.8, rn
     assert observed_order(hs, rs) >= 1.8, rs
+
+
+def test_overlying_body_manufactured_solution_second_order():
+    """Model B's overlying body: the same operator on x³ ∈ (0, h) with the body's own Lamé
+    parameters; field clamped on x³ = h here (the MMS needs one Dirichlet edge), tractions on
+    the contact face x³ = 0 (outward normal -N) and on both end faces."""
+    h = 0.25
+    lam, mu = lame(8000.0, 0.3)
+    hs, errs = [], []
+    for n in (9, 17, 33):
+        chart = FoundationChart(Ellipse(2.0, 2.5), 1.0)
+        B = ElasticBody(chart, Grid(4 * n - 3, n, 0.0, h), lam, mu)
+        ld = foundation_loads(2.0, 2.5, -h, lam, mu)
+        F = (B.body_load(ld["f"]) + B.edge_load("bottom", ld["bottom"])
+             + B.edge_load("right", ld["right"]) + B.edge_load("left", ld["left"]))
+        top = B.grid.row(-1)
+        fr = np.setdiff1d(np.arange(B.n_dofs), np.concatenate([top, top + B.grid.n_nodes]))
+        U = np.zeros(B.n_dofs)
+        U[fr] = spl.spsolve(B.K[fr][:, fr].tocsc(), F[fr])
+        X2, X3 = B.grid.mesh()
+        err = np.abs(B.fields(U) - ld["u"](X2, X3))
+        hs.append(B.grid.dx3)
+        errs.append(np.sqrt(np.mean(err**2)))
+    assert observed_order(hs, errs) >= 1.8, errs
