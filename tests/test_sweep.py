@@ -14,7 +14,9 @@ import threading
 import pytest
 
 import sweep_tasks
-from shellfriction import sweep as sw
+import importlib
+
+sw = importlib.import_module("shellfriction.sweep")
 from shellfriction.config import Case
 from shellfriction.errors import ParameterError
 from shellfriction.geometry import valid_b_range

@@ -231,10 +231,14 @@ def cmd_paper(ns):
 def _pin_blas():
     """One BLAS thread unless the user asked for more: on small machines oversubscribed BLAS
     threads made the dense contact-row QP 5-40x slower (measured; see benchmarks/)."""
-    if "SHELLFRICTION_BLAS_THREADS" in os.environ:
-        n = int(os.environ["SHELLFRICTION_BLAS_THREADS"])
-    else:
-        n = 1
+    text = os.environ.get("SHELLFRICTION_BLAS_THREADS", "1")
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise ParameterError("SHELLFRICTION_BLAS_THREADS", text,
+                             "a positive integer (environment variable)")
     try:
         from threadpoolctl import threadpool_limits
 
@@ -276,8 +280,8 @@ def main(argv=None) -> int:
     log.setLevel(level)
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")        # inherited by sweep workers
-    _pin_blas()
     try:
+        _pin_blas()
         return int(COMMANDS[ns.command](ns) or 0)
     except ParameterError as exc:
         if ns.verbose:

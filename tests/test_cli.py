@@ -1,0 +1,537 @@
+"""The command line, run in-process through :func:`shellfriction.cli.main` (one test runs the
+installed ``shellfriction`` entry point in a subprocess).
+
+The contract (see ``shellfriction.cli``): a user error exits with status 2 and exactly one line
+``shellfriction: error: parameter 'KEY' = ...`` on stderr, nothing on stdout, no traceback;
+``solve --json`` prints exactly one JSON object, the summary of ``results.Result.summary``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import shellfriction
+from shellfriction import cli, config
+from shellfriction.cli import main
+from shellfriction.errors import SolverError
+
+TINY = ("--set", "N2=21", "--set", "N3=7")          # ~10 ms per Model A solve
+SUMMARY_KEYS = {"model", "parameters", "grid", "max_abs_u2", "min_u3", "limiting_equilibrium",
+                "contact", "solver"}
+HALF_PI = math.pi / 2
+PNG, PDF = b"\x89PNG\r\n\x1a\n", b"%PDF"
+HYPO = settings(max_examples=40, deadline=None,
+                suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+
+def run(capsys, *argv):
+    """``(exit status, stdout, stderr)`` of one in-process run of the CLI."""
+    capsys.readouterr()                               # drop anything captured before
+    rc = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def strict_json(text: str):
+    """Parse exactly one JSON object; refuse NaN / Infinity and any trailing text."""
+    def no_constant(c):
+        raise AssertionError(f"non-finite number {c} in the JSON output")
+    dec = json.JSONDecoder(parse_constant=no_constant)
+    obj, end = dec.raw_decode(text)
+    assert text[end:].strip() == "", "more than one JSON document on stdout"
+    assert isinstance(obj, dict)
+    return obj
+
+
+def assert_one_error_line(rc, out, err, key=None, prefix="shellfriction: error:"):
+    assert rc != 0
+    assert out == "", f"stdout not empty: {out!r}"
+    assert "Traceback" not in err
+    lines = err.splitlines()
+    assert len(lines) == 1 and err.endswith("\n"), f"expected one line on stderr, got {err!r}"
+    assert lines[0].startswith(prefix), lines[0]
+    if key is not None:
+        assert lines[0].startswith(f"shellfriction: error: parameter {key!r} = "), lines[0]
+    return lines[0]
+
+
+def check_summary(s: dict, model="shell", N2=31, N3=9):
+    assert set(s) == SUMMARY_KEYS
+    assert s["model"] == model
+    assert s["grid"] == {"N2": N2, "N3": N3}
+    p = s["parameters"]
+    assert set(p) == set(config.KEYS) and p["N2"] == N2 and p["N3"] == N3
+    config.Case.from_dict(p)                          # the parameters form a valid case again
+    for k in ("max_abs_u2", "min_u3"):
+        assert set(s[k]) == {"value", "x2"}
+        assert all(isinstance(v, float) and math.isfinite(v) for v in s[k].values())
+    c = s["contact"]
+    assert set(c) == {"x2", "u2", "u3", "state"}
+    assert all(len(c[k]) == N2 for k in c)
+    for k in ("x2", "u2", "u3"):
+        assert all(isinstance(v, float) and math.isfinite(v) for v in c[k])
+    assert c["x2"] == sorted(c["x2"]) and abs(c["x2"][0] + HALF_PI) < 1e-12 \
+        and abs(c["x2"][-1] - HALF_PI) < 1e-12
+    assert set(c["state"]) <= {"bonded", "limiting"}
+    assert s["max_abs_u2"]["value"] == max(abs(v) for v in c["u2"])
+    assert s["max_abs_u2"]["x2"] in c["x2"]
+    assert s["min_u3"]["value"] == min(c["u3"]) and s["min_u3"]["x2"] in c["x2"]
+    lim = s["limiting_equilibrium"]
+    assert isinstance(lim, list)
+    for iv in lim:
+        assert isinstance(iv, list) and len(iv) == 2 and iv[0] <= iv[1]
+        assert -HALF_PI - 1e-12 <= iv[0] and iv[1] <= HALF_PI + 1e-12
+    n_limiting = sum(state == "limiting" for state in c["state"])
+    assert (n_limiting == 0) == (lim == [])
+    sv = s["solver"]
+    assert set(sv) == {"status", "iterations", "seconds"}
+    assert isinstance(sv["status"], str) and isinstance(sv["iterations"], int)
+    assert sv["iterations"] >= 0 and math.isfinite(sv["seconds"]) and sv["seconds"] >= 0
+
+
+# ============================================================================ solve, JSON
+def test_solve_json_contract(capsys):
+    rc, out, err = run(capsys, "solve", "--model", "shell", "--set", "N2=31", "--set", "N3=9",
+                       "--json")
+    assert rc == 0 and err == ""
+    assert out.endswith("\n") and out.count("\n") == 1      # one JSON object on one line
+    s = strict_json(out)
+    check_summary(s)
+    assert s["solver"]["status"] == "converged"
+    assert s["limiting_equilibrium"]                         # the paper's case slides somewhere
+
+
+def test_solve_without_json_logs_one_summary_line(capsys):
+    rc, out, err = run(capsys, "solve", *TINY)
+    assert rc == 0 and out == ""
+    assert len(err.splitlines()) == 1 and err.startswith("shell: max|u2| = ")
+    rc, out, err = run(capsys, "solve", *TINY, "-q")
+    assert (rc, out, err) == (0, "", "")
+
+
+def test_logging_follows_the_current_stderr():
+    """Repeated in-process runs write to the stderr of *that* run (not a stale stream)."""
+    for _ in range(2):
+        buf = io.StringIO()
+        with contextlib.redirect_stderr(buf), contextlib.redirect_stdout(io.StringIO()):
+            assert main(["solve", *TINY]) == 0
+        assert buf.getvalue().startswith("shell: max|u2| = ")
+
+
+def test_toml_config_and_overrides_later_wins(tmp_path, capsys):
+    path = tmp_path / "case.toml"
+    path.write_text('[friction]\nnu_F = 0.5\n[loads]\ntau_max = 2.0\n'
+                    '[grid]\nN2 = 25\nN3 = 7\n')
+    rc, out, err = run(capsys, "solve", path, "--set", "N2=21", "--set", "tau_max=3",
+                       "--set", "tau_max=1.5", "--json")
+    assert rc == 0, err
+    p = strict_json(out)["parameters"]
+    assert p["nu_F"] == 0.5                   # from the file
+    assert p["N2"] == 21 and p["N3"] == 7      # --set beats the file; the file beats the preset
+    assert p["tau_max"] == 1.5                 # the last --set wins
+    assert p["E"] == config.Case().E           # untouched keys keep the preset's value
+    check_summary(strict_json(out), N2=21, N3=7)
+
+
+@pytest.mark.parametrize("text, key", [
+    ("[body]\nnu = 0.7\n", "nu"),
+    ("[grid]\nN2 = 2.5\n", "N2"),
+    ('nu_F = "abc"\n', "nu_F"),
+    ("colour = 3\n", "colour"),
+    ("nu_F = 1\n[friction]\nnu_F = 2\n", "nu_F"),      # the same key twice
+    ("nu_F = = 1\n", "config"),                         # not TOML
+])
+def test_bad_toml_config_is_refused(tmp_path, capsys, text, key):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    assert_one_error_line(*run(capsys, "solve", path, "--json"), key=key)
+
+
+def test_set_overrides_a_bad_value_of_the_file(tmp_path, capsys):
+    """Sources are merged before validation: a --set replaces the file's value (later wins)."""
+    path = tmp_path / "case.toml"
+    path.write_text("[grid]\nN2 = 2.5\nN3 = 7\n")
+    rc, out, err = run(capsys, "solve", path, "--set", "N2=21", "--json")
+    assert rc == 0, err
+    assert strict_json(out)["grid"] == {"N2": 21, "N3": 7}
+
+
+def test_missing_config_file_is_refused(tmp_path, capsys):
+    line = assert_one_error_line(*run(capsys, "solve", tmp_path / "nope.toml"), key="config")
+    assert "nope.toml" in line
+
+
+def test_out_writes_netcdf_vts_json(tmp_path, capsys):
+    outdir = tmp_path / "new" / "dir"                  # created if needed
+    rc, out, err = run(capsys, "solve", *TINY, "--out", outdir, "--json")
+    assert rc == 0, err
+    assert sorted(p.name for p in outdir.iterdir()) == ["shell.json", "shell.nc", "shell.vts"]
+    assert json.loads((outdir / "shell.json").read_text()) == strict_json(out)
+    assert (outdir / "shell.nc").read_bytes()[:8] == b"\x89HDF\r\n\x1a\n"   # netCDF-4
+    assert (outdir / "shell.vts").read_text(errors="replace").startswith("<?xml")
+    assert "wrote" in err                              # logged at INFO (not -q)
+
+
+@pytest.mark.parametrize("bad", ["nu=0.5", "N2=2.5", "b=9", "h=-1", "colour=red"])
+def test_out_with_invalid_parameter_writes_nothing(tmp_path, capsys, bad):
+    existing, missing = tmp_path / "existing", tmp_path / "missing"
+    existing.mkdir()
+    for outdir in (existing, missing):
+        assert_one_error_line(*run(capsys, "solve", *TINY, "--set", bad, "--out", outdir,
+                                   "--json"), key=bad.partition("=")[0])
+    assert list(existing.iterdir()) == [] and not missing.exists()
+
+
+def test_failed_write_leaves_no_partial_file(tmp_path, capsys, monkeypatch):
+    """A writer that dies half-way (disk full) leaves neither the final name nor a temporary
+    file behind, and the CLI reports it in one line."""
+    xr = pytest.importorskip("xarray")
+
+    def half_written(self, path, *args, **kw):
+        Path(path).write_bytes(b"\x89HDF\r\n\x1a\n half a file")
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", half_written)
+    rc, out, err = run(capsys, "solve", *TINY, "--out", tmp_path, "--json")
+    assert rc == 1
+    line = assert_one_error_line(rc, out, err, prefix="shellfriction: ")
+    assert "No space left on device" in line
+    assert list(tmp_path.iterdir()) == []
+
+
+# ============================================================ user errors: property-based
+NONFINITE = ["nan", "NaN", "-nan", "inf", "-inf", "+inf", "Infinity", "1e999", "-1e999",
+             "1" + "0" * 400]
+NOT_A_NUMBER = ["abc", "", " ", "0x10", "1,5", "1.2.3", "True", "[1]", "one", "--1", "1e",
+                "½"]
+SYNTAX = st.sampled_from(NONFINITE + NOT_A_NUMBER)
+
+
+def _floats(**kw):
+    return st.floats(allow_nan=False, allow_infinity=False, **kw).map(repr)
+
+
+def _outside_int(lo, hi):
+    return st.one_of(st.integers(max_value=lo - 1), st.integers(min_value=hi + 1),
+                     st.sampled_from([10 ** 30, -(10 ** 30)])).map(str)
+
+
+def _non_integral():
+    return st.floats(-1e6, 1e6, allow_nan=False).filter(lambda f: not f.is_integer()).map(repr)
+
+
+NONPOSITIVE = _floats(max_value=0.0)
+FORMULA = ("--set", "profile=formula", "--set", "profile_y=2*sin(x)", "--set",
+           "profile_z=3*cos(x)")
+BAD_FORMULAS = st.one_of(
+    st.sampled_from(["", " ", "abc", "x +", "(x", "2*sin(x", "x**", "__import__('os')",
+                     "x.real", "2*y", "nan", "inf*x", "foo(x)", "if", "x; x", "x =="]),
+    st.from_regex(r"q[a-z0-9_]{0,8}", fullmatch=True),                 # unknown names
+    st.from_regex(r"q[a-z0-9_]{0,8}", fullmatch=True).map(lambda n: f"2*{n}(x)"),
+)
+BAD_POINTS = st.one_of(
+    st.sampled_from(["abc", "", "[1,2]", "[[1,2]]", "[]", "[[1,2,3]]", "{}", '[["a",1,2]]',
+                     "[[NaN,1,2]]", "[[1e999,1,2]]", "null", "1", '"x"', "[[1,2,3,4]]"]),
+    st.lists(st.lists(st.integers(-5, 5), max_size=5).filter(lambda p: len(p) != 3),
+             min_size=1, max_size=4).map(json.dumps),
+    st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1)).map(list),
+             max_size=7).map(json.dumps),                                # fewer than 8 points
+)
+
+# key -> (extra --set context that makes the key matter, strategy of bad value texts); the
+# default case has a = 2, L = 1 (so b in (sqrt(2), 4), L in (0, 2)), h <= 1 by Condition 1
+BAD = {
+    "a": ((), st.one_of(NONPOSITIVE, SYNTAX)),
+    "b": ((), st.one_of(_floats(max_value=1.414), _floats(min_value=4.0), SYNTAX)),
+    "L": ((), st.one_of(NONPOSITIVE, _floats(min_value=2.0), SYNTAX)),
+    "profile": ((), st.text(st.characters(blacklist_categories=("Cs",)), max_size=12)
+                .filter(lambda s: s.strip() not in config.PROFILE_KINDS)),
+    "profile_y": (FORMULA, BAD_FORMULAS),
+    "profile_z": (FORMULA, BAD_FORMULAS),
+    "profile_points": (("--set", "profile=points"), BAD_POINTS),
+    "E_bar": ((), st.one_of(NONPOSITIVE, SYNTAX)),
+    "nu_bar": ((), st.one_of(_floats(max_value=-1.0), _floats(min_value=0.5), SYNTAX)),
+    "E": ((), st.one_of(NONPOSITIVE, SYNTAX)),
+    "nu": ((), st.one_of(_floats(max_value=-1.0), _floats(min_value=0.5), SYNTAX)),
+    "h": ((), st.one_of(NONPOSITIVE, _floats(min_value=1.01), SYNTAX)),
+    "nu_F": ((), st.one_of(NONPOSITIVE, SYNTAX)),
+    "tau_0": ((), SYNTAX),
+    "tau_max": ((), SYNTAX),
+    "f0_3": ((), st.one_of(_floats(min_value=0.0, exclude_min=True), SYNTAX)),
+    "epsilon": ((), st.one_of(NONPOSITIVE, SYNTAX)),
+    "N2": ((), st.one_of(_outside_int(5, 20001), _non_integral(), SYNTAX)),
+    "N3": ((), st.one_of(_outside_int(3, 20001), _non_integral(), SYNTAX)),
+    "N3_body": ((), st.one_of(_outside_int(3, 2001), _non_integral(), SYNTAX)),
+    "condition_1_tol": ((), st.one_of(NONPOSITIVE, SYNTAX)),
+}
+
+
+def test_bad_value_table_covers_every_key():
+    assert set(BAD) == set(config.KEYS)
+
+
+@HYPO
+@given(data=st.data(), key=st.sampled_from(config.KEYS))
+def test_bad_values_are_refused_with_one_line(capsys, data, key):
+    context, values = BAD[key]
+    value = data.draw(values, label=key)
+    argv = ["solve", *TINY, *context, f"--set={key}={value}", "--json"]
+    rc, out, err = run(capsys, *argv)
+    assert rc == 2
+    assert_one_error_line(rc, out, err, key=key)
+
+
+UNKNOWN_KEYS = st.from_regex(r"[A-Za-z_][A-Za-z0-9_]{0,15}", fullmatch=True).filter(
+    lambda k: k not in config.KEYS and k not in config.DELTA_KEYS)
+
+
+@HYPO
+@given(key=UNKNOWN_KEYS, value=st.sampled_from(["1", "0.5", "abc", ""]))
+def test_unknown_keys_are_refused(capsys, key, value):
+    rc, out, err = run(capsys, "solve", *TINY, f"--set={key}={value}", "--json")
+    assert rc == 2
+    line = assert_one_error_line(rc, out, err, key=key)
+    assert "valid range is one of: " in line and "nu_F" in line     # lists the known keys
+
+
+@pytest.mark.parametrize("item", ["N2", "nu_F:1", "", "nu_F 1", "-1"])
+def test_malformed_set_is_refused(capsys, item):
+    rc, out, err = run(capsys, "solve", *TINY, f"--set={item}")
+    assert rc == 2
+    assert_one_error_line(rc, out, err, key="--set")
+
+
+@HYPO
+@given(item=st.text(st.characters(blacklist_categories=("Cs",)), max_size=20)
+       .filter(lambda t: "=" not in t))
+def test_malformed_set_is_refused_property(capsys, item):
+    rc, out, err = run(capsys, "solve", *TINY, f"--set={item}", "--json")
+    assert rc == 2
+    assert_one_error_line(rc, out, err, key="--set")
+
+
+def test_only_the_first_bad_key_is_reported(capsys):
+    rc, out, err = run(capsys, "solve", "--set", "nu=0.7", "--set", "a=-1", "--set", "N2=2")
+    assert_one_error_line(rc, out, err, key="a")          # field order: a, ..., nu, ..., N2
+
+
+def test_verbose_raises_instead(capsys):
+    with pytest.raises(config.ParameterError, match="'nu'"):
+        main(["solve", *TINY, "--set", "nu=0.7", "-v"])
+
+
+VALID = st.fixed_dictionaries({
+    "nu_F": st.floats(0.1, 10), "tau_max": st.floats(0, 4), "E": st.floats(1000, 64000),
+    "h": st.floats(1 / 32, 1 / 4), "nu": st.floats(0, 0.47), "b": st.floats(1.5, 3.8),
+    "tau_0": st.floats(0.25, 4), "nu_bar": st.floats(0, 0.47),
+})
+
+
+@HYPO
+@given(values=VALID)
+def test_valid_values_solve_without_nan(capsys, values):
+    sets = [f"--set={k}={v!r}" for k, v in values.items()]
+    rc, out, err = run(capsys, "solve", "--model", "shell", *TINY, *sets, "--json")
+    assert rc == 0, err
+    assert err == ""
+    s = strict_json(out)                                   # refuses NaN / Infinity anywhere
+    check_summary(s, N2=21, N3=7)
+    assert s["solver"]["status"] == "converged"
+    for k, v in values.items():
+        assert s["parameters"][k] == v
+
+
+# ========================================================= failures other than user errors
+def test_solver_failure_exits_3_with_one_line(capsys, monkeypatch):
+    def fail(case, model="shell", **kw):
+        raise SolverError("friction QP: no convergence\nsecond line")
+    monkeypatch.setattr(shellfriction.api, "solve", fail)
+    rc, out, err = run(capsys, "solve", *TINY, "--json")
+    assert rc == 3
+    line = assert_one_error_line(rc, out, err, prefix="shellfriction: solver failed: ")
+    assert line.endswith("friction QP: no convergence")
+
+
+def test_unexpected_exception_is_one_line_unless_verbose(capsys, monkeypatch):
+    def fail(case, model="shell", **kw):
+        raise RuntimeError("Factor is exactly singular")
+    monkeypatch.setattr(shellfriction.api, "solve", fail)
+    rc, out, err = run(capsys, "solve", *TINY)
+    assert rc == 1
+    line = assert_one_error_line(rc, out, err, prefix="shellfriction: ")
+    assert "RuntimeError: Factor is exactly singular" in line and "--verbose" in line
+    with pytest.raises(RuntimeError, match="singular"):
+        main(["solve", *TINY, "--verbose"])
+
+
+@pytest.mark.parametrize("extreme", ["E=1e300", "E_bar=1e-320", "nu_F=1e-320"])
+def test_extreme_but_accepted_values_fail_cleanly(capsys, extreme):
+    """Values inside the documented ranges that break the linear algebra: whether they are
+    refused (status 2) or fail in the solver, stderr holds one line and no traceback."""
+    rc, out, err = run(capsys, "solve", *TINY, "--set", extreme, "--json")
+    if rc != 0:
+        assert_one_error_line(rc, out, err, prefix="shellfriction: ")
+    else:
+        strict_json(out)
+
+
+@pytest.mark.parametrize("text", ["abc", "0", "-2", ""])
+def test_bad_blas_threads_variable_is_refused(capsys, monkeypatch, text):
+    monkeypatch.setenv("SHELLFRICTION_BLAS_THREADS", text)
+    rc, out, err = run(capsys, "solve", *TINY, "--json")
+    assert rc == 2
+    assert_one_error_line(rc, out, err, key="SHELLFRICTION_BLAS_THREADS")
+
+
+# ======================================================================= two-body (Model B)
+@pytest.fixture
+def two_body():
+    return pytest.importorskip("shellfriction.two_body")
+
+
+def test_two_body_solve_json(capsys, two_body):
+    rc, out, err = run(capsys, "solve", "--model", "two-body", *TINY, "--set", "N3_body=5",
+                       "--json")
+    assert rc == 0, err
+    s = strict_json(out)
+    check_summary(s, model="two-body", N2=21, N3=7)
+    assert s["parameters"]["N3_body"] == 5
+
+
+def test_two_body_out_and_compare(tmp_path, capsys, two_body):
+    rc, out, err = run(capsys, "solve", "--model", "two-body", *TINY, "--set", "N3_body=5",
+                       "--out", tmp_path, "-q")
+    assert (rc, out, err) == (0, "", "")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "two-body.json", "two-body.nc", "two-body.vts", "two-body_body.vts"]
+    rc, out, err = run(capsys, "compare", *TINY, "--set", "N3_body=5", "--json")
+    assert rc == 0, err
+    rel = strict_json(out)["relative_error"]
+    assert set(rel) >= {"u2", "u3"}
+    assert all(math.isfinite(v) and 0 <= v < 1 for v in (rel["u2"], rel["u3"]))
+
+
+# =================================================================================== sweep
+def test_sweep_writes_cases_manifest_table_and_plots(tmp_path, capsys):
+    out_dir = tmp_path / "sw"
+    rc, out, err = run(capsys, "sweep", "--param", "nu_F", "--values", "0.5,2", "--task",
+                       "shell", *TINY, "--out", out_dir, "--workers", "1", "-q")
+    assert (rc, out, err) == (0, "", "")
+    cases = sorted(out_dir.glob("case_*.json"))
+    assert [p.name for p in cases] == ["case_000_nu_F=0.5.json", "case_001_nu_F=2.json"]
+    assert sorted(p.name for p in out_dir.iterdir()) == [
+        *(p.name for p in cases), "manifest.json", "table.csv"]
+    for p, v in zip(cases, (0.5, 2.0)):
+        rec = json.loads(p.read_text())
+        assert rec["status"] == "ok" and rec["param"] == "nu_F" and rec["value"] == v
+        assert rec["case"]["nu_F"] == v and rec["case"]["N2"] == 21
+        check_summary(rec["result"], N2=21, N3=7)
+    man = json.loads((out_dir / "manifest.json").read_text())
+    assert man["status"] == "complete" and man["param"] == "nu_F"
+    assert man["values"] == [0.5, 2.0] and man["task"] == "shell"
+    lines = (out_dir / "table.csv").read_text().splitlines()
+    assert lines[0].split(",")[:1] == ["nu_F"] and "status" in lines[0].split(",")
+    assert len(lines) == 3 and all(",ok," in ln for ln in lines[1:])
+
+    # a sweep directory can be plotted (the x column of table.csv is named after the param)
+    plots = tmp_path / "plots"
+    rc, out, err = run(capsys, "plot", out_dir, "--out", plots, "-q")
+    assert (rc, out, err) == (0, "", "")
+    assert sorted(p.name for p in plots.iterdir()) == ["sweep_nu_F.pdf", "sweep_nu_F.png"]
+    assert (plots / "sweep_nu_F.png").read_bytes()[:8] == PNG
+
+
+@pytest.mark.parametrize("values", ["1,abc", "abc", ",", "1;2"])
+def test_sweep_bad_values_refused(tmp_path, capsys, values):
+    out_dir = tmp_path / "sw"
+    rc, out, err = run(capsys, "sweep", "--param", "nu_F", "--values", values, "--task",
+                       "shell", *TINY, "--out", out_dir, "--workers", "1", "-q")
+    assert rc == 2
+    assert_one_error_line(rc, out, err, key="--values")
+    assert not out_dir.exists()
+
+
+def test_sweep_unknown_param_refused(tmp_path, capsys):
+    rc, out, err = run(capsys, "sweep", "--param", "colour", "--values", "1", "--task",
+                       "shell", *TINY, "--out", tmp_path / "sw", "--workers", "1", "-q")
+    assert_one_error_line(rc, out, err, key="param")
+    assert not (tmp_path / "sw").exists()
+
+
+# ==================================================================================== plot
+@pytest.fixture(scope="module")
+def result_nc(tmp_path_factory):
+    d = tmp_path_factory.mktemp("solved")
+    with contextlib.redirect_stderr(io.StringIO()):
+        assert main(["solve", *TINY, "--out", str(d), "-q"]) == 0
+    return d / "shell.nc"
+
+
+def test_plot_result_file(result_nc, tmp_path, capsys):
+    rc, out, err = run(capsys, "plot", result_nc, "--out", tmp_path / "figs")
+    assert rc == 0 and out == "" and "Traceback" not in err
+    names = sorted(p.name for p in (tmp_path / "figs").iterdir())
+    assert names == ["shell_contact.pdf", "shell_contact.png", "shell_fields.pdf",
+                     "shell_fields.png"]
+    for n in names:
+        head = (tmp_path / "figs" / n).read_bytes()[:8]
+        assert head.startswith(PNG if n.endswith(".png") else PDF)
+
+
+def test_plot_missing_or_bad_file_refused(tmp_path, capsys):
+    line = assert_one_error_line(*run(capsys, "plot", tmp_path / "missing.nc", "--out",
+                                      tmp_path / "figs"), key="path")
+    assert "missing.nc" in line
+    garbage = tmp_path / "garbage.nc"
+    garbage.write_bytes(b"not a netCDF file\n")
+    assert_one_error_line(*run(capsys, "plot", garbage, "--out", tmp_path / "figs"),
+                          key="path")
+    empty_dir = tmp_path / "empty"
+    empty_dir.mkdir()
+    assert_one_error_line(*run(capsys, "plot", empty_dir), key="path")
+    assert not (tmp_path / "figs").exists()
+
+
+# ================================================================================= version
+def test_version(capsys):
+    with pytest.raises(SystemExit) as ei:
+        main(["--version"])
+    assert ei.value.code == 0
+    assert capsys.readouterr().out == f"shellfriction {shellfriction.__version__}\n"
+
+
+# ==================================================================== installed entry point
+def test_installed_entry_point_subprocess(tmp_path):
+    exe = shutil.which("shellfriction", path=str(Path(sys.executable).parent)) \
+        or shutil.which("shellfriction")
+    if exe is None:
+        pytest.skip("the shellfriction console script is not installed")
+    env = dict(os.environ, MPLBACKEND="Agg", OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
+
+    def sh(*args):
+        return subprocess.run([exe, *args], capture_output=True, text=True, env=env,
+                              cwd=tmp_path, timeout=120)
+
+    p = sh("solve", "--model", "shell", "--set", "N2=21", "--set", "N3=7", "--json")
+    assert p.returncode == 0, p.stderr
+    check_summary(strict_json(p.stdout), N2=21, N3=7)
+    p = sh("solve", "--set", "nu=0.5", "--json")
+    assert_one_error_line(p.returncode, p.stdout, p.stderr, key="nu")
+    assert p.returncode == 2
+    p = sh("--version")
+    assert (p.returncode, p.stdout) == (0, f"shellfriction {shellfriction.__version__}\n")
+
+
+def test_the_commands():
+    assert set(cli.COMMANDS) == {"solve", "compare", "sweep", "plot", "paper"}
