@@ -283,37 +283,27 @@ def main(argv=None) -> int:
     try:
         _pin_blas()
         return int(COMMANDS[ns.command](ns) or 0)
-    except ParameterError as exc:
-        if ns.verbose:
-            raise
-        print(f"shellfriction: error: {exc}", file=sys.stderr)
-        return 2
-    except SolverError as exc:
-        if ns.verbose:
-            raise
-        print(f"shellfriction: solver failed: {str(exc).splitlines()[0]}", file=sys.stderr)
-        return 3
-    except ShellFrictionError as exc:
-        if ns.verbose:
-            raise
-        print(f"shellfriction: error: {exc}", file=sys.stderr)
-        return 2
-    except ImportError as exc:
-        if ns.verbose:
-            raise
-        print(f"shellfriction: error: {exc}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
         print("shellfriction: interrupted", file=sys.stderr)
         return 130
-    except Exception as exc:             # e.g. a singular factorisation for extreme parameters:
-        if ns.verbose:                   # still one line and no traceback unless --verbose
+    except Exception as exc:             # one line and no traceback unless --verbose
+        if ns.verbose:
             raise
-        msg = (str(exc).splitlines() or [""])[0]
-        print(f"shellfriction: failed: {type(exc).__name__}: {msg} (rerun with --verbose for "
-              "the traceback)", file=sys.stderr)
-        return 1
+        prefix, code = _classify(exc)
+        first = (str(exc).splitlines() or [""])[0]
+        if code == 1:                    # unexpected, e.g. a singular factorisation
+            first = f"{type(exc).__name__}: {first} (rerun with --verbose for the traceback)"
+        print(f"shellfriction: {prefix}: {first}", file=sys.stderr)
+        return code
 
+
+def _classify(exc) -> tuple[str, int]:
+    """(message prefix, exit status): user errors 2, solver failures 3, anything else 1."""
+    if isinstance(exc, SolverError):
+        return "solver failed", 3
+    if isinstance(exc, (ShellFrictionError, ImportError)):   # incl. ParameterError
+        return "error", 2
+    return "failed", 1
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())
