@@ -53,7 +53,8 @@ def sparse_lu_solve(J, b):
 def newton(residual_and_jacobian: Callable, x0, *, tol: float = 1e-10, max_iter: int = 50,
            norm: Callable = np.linalg.norm, line_search: bool = True,
            state: Callable | None = None, linear_solver: Callable | None = None,
-           armijo: float = 1e-4, min_step: float = 2.0**-10) -> NewtonResult:
+           armijo: float = 1e-4, min_step: float = 2.0**-10,
+           stall_window: int | None = None, stall_factor: float = 0.5) -> NewtonResult:
     """Damped Newton iteration for R(x) = 0.
 
     Parameters
@@ -76,6 +77,8 @@ def newton(residual_and_jacobian: Callable, x0, *, tol: float = 1e-10, max_iter:
         iterates (for piecewise-smooth residuals: the branch partition no longer changes).
     linear_solver : callable, optional
         ``linear_solver(J, b) -> dx``; default :func:`sparse_lu_solve`.
+    stall_window, stall_factor : optional stagnation test: stop (not converged) when the merit
+        has not dropped below ``stall_factor`` times its value ``stall_window`` steps earlier.
 
     Returns
     -------
@@ -142,6 +145,10 @@ def newton(residual_and_jacobian: Callable, x0, *, tol: float = 1e-10, max_iter:
             converged, message = True, f"converged in {it} iterations"
             break
         st = st_new
+        if stall_window and it >= stall_window and r > stall_factor * history[-1 - stall_window]:
+            message = (f"stagnated at iteration {it}: merit {r:.3e} vs {history[-1 - stall_window]:.3e}"
+                       f" {stall_window} steps earlier")
+            break
     return NewtonResult(x=x, iterations=it, history=history, converged=converged,
                         message=message, steps=steps, n_factorisations=n_fact,
                         n_residuals=n_res, seconds=time.perf_counter() - t0,

@@ -1,0 +1,276 @@
+"""Model B (two-body Coulomb law, modified Kikuchi–Oden), solved by semismooth Newton."""
+
+import types
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from shellfriction import two_body as tb
+from shellfriction.errors import ConvergenceError
+from shellfriction.geometry import Ellipse, FoundationChart
+from shellfriction.solvers.newton import newton
+
+SMALL = dict(N2=41, N3=11, N3_body=5)
+
+
+def make_case(**kw):
+    d = dict(a=2.0, b=2.0, L=1.0, E_bar=1000.0, nu_bar=0.25, E=8000.0, nu=0.25, h=0.125,
+             nu_F=1.0, tau_0=1.0, tau_max=1.0, epsilon=1e-10, **SMALL)
+    d.update(kw)
+    c = types.SimpleNamespace(**d)
+    c.chart = lambda: FoundationChart(Ellipse(c.a, c.b), c.L)
+    return c
+
+
+def physical_state(S, res):
+    return np.concatenate([res.u.reshape(-1)[S.free], res.body["v"].reshape(-1),
+                           res.contact["multiplier"]])
+
+
+def stage_histories(res):
+    out, k = [], 0
+    hist = res.solver.residual_history
+    for st in res.extra["stages"]:
+        n = st["iterations"] + 1
+        out.append(hist[k:k + n])
+        k += n
+    assert k == len(hist)
+    return out
+
+
+def fd_jacobian(fun, x, steps):
+    cols = []
+    for j in range(x.size):
+        e = np.zeros_like(x)
+        e[j] = steps[j]
+        cols.append((fun(x + e) - fun(x - e)) / (2 * steps[j]))
+    return np.array(cols).T
+
+
+# ------------------------------------------------------------------ 1. the Jacobian
+def _random_state(S, rng, slip_scale, lam_scale):
+    x = np.zeros(S.n)
+    nd = S.nU + S.nV
+    x[:nd] = 1e-4 * rng.standard_normal(nd)
+    # slips O(slip_scale), away from 0; multipliers away from 0, some in tension
+    x[S.iv2] = x[S.iu2] + slip_scale * rng.choice([-1, 1], S.N2) \
+        * (1 + rng.random(S.N2)) / S.phi
+    x[S.il] = lam_scale * (0.2 + rng.random(S.N2)) * rng.choice([1, 1, 1, -1], S.N2)
+    return x
+
+
+@pytest.mark.parametrize("eps, slip_scale, branch", [(1e-6, 1e-4, "sliding"),
+                                                     (1.0, 1e-4, "stick")])
+def test_jacobian_matches_central_differences(eps, slip_scale, branch):
+    c = make_case(N2=11, N3=5, N3_body=3, nu_F=0.7)
+    S = tb.assemble(c)
+    rng = np.random.default_rng(3)
+    x = _random_state(S, rng, slip_scale, 1e-3)
+    s = S.slip(x)
+    assert np.all(np.abs(s) > 10 * eps) if branch == "sliding" else np.all(np.abs(s) < 1e-3 * eps)
+    steps = np.full(S.n, 1e-9)       # displacements ~1e-4 m (kink ≥ 1e-5 away), λ ~1e-3 N
+    J = S.jacobian(x, eps).toarray()
+    Jfd = fd_jacobian(lambda z: S.residual(z, eps), x, steps)
+    assert np.max(np.abs(J - Jfd)) < 1e-6 * np.max(np.abs(J))
+    # the friction block alone, differencing only the friction forces (the rest is linear)
+    Jf = J - S.A.toarray()
+
+    def friction_part(z):
+        out = np.zeros(S.n)
+        q = S.law(S.slip(z), z[S.il], eps)[0]
+        out[S.iu2], out[S.iv2] = q, -q
+        return out
+
+    Jffd = fd_jacobian(friction_part, x, steps)
+    n_comp = np.count_nonzero(x[S.il] > 0)          # no friction (nor tangent) in tension
+    assert 0 < n_comp < S.N2
+    assert np.count_nonzero(Jf) == (6 if branch == "stick" else 2) * n_comp
+    assert np.max(np.abs(Jf - Jffd)) < 1e-7 * np.max(np.abs(Jf))
+    # solver variables: R(T y) with J_y = J T, and the same residual
+    y = S.to_solver(x)
+    np.testing.assert_allclose(S.residual_y(y, eps), S.residual(x, eps), rtol=0,
+                               atol=1e-9 * np.abs(S.residual(x, eps)).max())
+    T = (sp.identity(S.n) + sp.csr_matrix((np.ones(S.N2), (S.iv2, S.iu2)),
+                                          shape=(S.n, S.n))).toarray()
+    np.testing.assert_allclose(S.jacobian_y(y, eps).toarray(), J @ T, rtol=0,
+                               atol=1e-12 * np.abs(J).max())
+
+
+def test_friction_law_signs():
+    """Friction opposes the slip, vanishes in tension, ±q on the two bodies."""
+    c = make_case(N2=11, N3=5, N3_body=3)
+    S = tb.assemble(c)
+    s = np.linspace(-1e-3, 1e-3, S.N2)
+    lam = np.full(S.N2, 2e-3)
+    lam[0] = -1e-3
+    q = S.law(s, lam, 1e-4)[0]
+    assert q[0] == 0.0
+    assert np.all(q[1:] * s[1:] <= 0)
+    np.testing.assert_allclose(np.abs(q[-1]), c.nu_F * lam[-1] * S.phi[-1])
+    x = np.zeros(S.n)
+    x[S.iv2], x[S.il] = s / S.phi, lam
+    R = S.residual(x, 1e-4) - (S.A @ x - S.F)
+    np.testing.assert_allclose(R[S.iu2], q)
+    np.testing.assert_allclose(R[S.iv2], -q)
+
+
+# ------------------------------------------------------------------ 2. quadratic convergence
+def test_newton_converges_quadratically():
+    c = make_case()
+    res = tb.solve(c)
+    assert res.solver.status == "converged"
+    checked = 0
+    for st, h in zip(res.extra["stages"], stage_histories(res)):
+        if st["converged"] and len(h) >= 3 and h[-2] < 1e-2:
+            # the last step squares the residual (up to a modest constant)
+            assert h[-1] <= 10.0 * h[-2] ** 2 + 1e-13, h
+            checked += 1
+    assert checked >= 2
+
+
+def test_generic_newton_quadratic_and_failure_reported():
+    def f(x, jacobian=True):
+        R = np.array([x[0] ** 2 + x[1] ** 2 - 4.0, np.exp(x[0]) + x[1] - 1.0])
+        J = np.array([[2 * x[0], 2 * x[1]], [np.exp(x[0]), 1.0]]) if jacobian else None
+        return R, J
+
+    nr = newton(f, np.array([1.0, -1.0]), tol=1e-13, max_iter=30)
+    assert nr.converged and len(nr.history) == nr.iterations + 1
+    h = nr.history
+    assert h[-1] < 1e-13 and h[-1] <= 10 * h[-2] ** 2
+    bad = newton(lambda x, jacobian=True: (np.array([x[0] ** 2 + 1.0]),
+                                           np.array([[2 * x[0] + 1e-3]]) if jacobian else None),
+                 np.array([1.0]), tol=1e-12, max_iter=5)
+    assert not bad.converged and "no convergence" in bad.message
+
+
+# ------------------------------------------------------------------ 3. ν_F → ∞: bonded
+def test_large_friction_coefficient_bonds_the_bodies():
+    c = make_case(nu_F=1e4)
+    S = tb.assemble(c)
+    res = tb.solve(c, system=S)
+    ct = res.contact
+    assert res.extra["n_tension"] == 0
+    # tangential displacement continuous across the interface
+    assert np.max(np.abs(ct["gap"])) < 1e-6 * np.max(np.abs(S.phi * ct["u2"]))
+    np.testing.assert_allclose(ct["v2"], ct["u2"], rtol=0, atol=1e-6 * np.abs(ct["u2"]).max())
+    # ... and the solution is the bonded (tied) two-body solution
+    xb = tb.bonded_solution(S)
+    Ub, Vb, lb = S.split(xb)
+    assert np.max(np.abs(res.u.reshape(-1) - Ub)) < 1e-6 * np.max(np.abs(Ub))
+    assert np.max(np.abs(ct["multiplier"] - lb)) < 1e-6 * np.max(np.abs(lb))
+    # the shear stress from the two bodies' one-sided stress traces agrees (loosely, interior)
+    tf = S.foundation.traction_trace(res.u.reshape(-1), row=-1)["shear"]
+    tbod = S.body.traction_trace(res.body["v"].reshape(-1), row=0)["shear"]
+    inner = slice(4, -4)
+    for t_trace in (tf, tbod):
+        err = np.linalg.norm(t_trace[inner] + ct["traction"][inner])
+        assert err < 0.15 * np.linalg.norm(ct["traction"][inner])
+
+
+# ------------------------------------------------------------------ 4. ν_F → 0: frictionless
+def test_tiny_friction_coefficient_carries_no_shear():
+    c = make_case(nu_F=1e-6)
+    res = tb.solve(c)
+    ct = res.contact
+    assert np.max(np.abs(ct["friction_force"])) < 1e-5 * np.max(np.abs(ct["multiplier"]))
+    assert np.max(np.abs(ct["traction"])) < 1e-5 * np.max(np.abs(ct["pressure"]))
+    # the foundation moves tangentially much less than the body (only through the pressure)
+    assert np.max(np.abs(ct["u2"])) < 0.5 * np.max(np.abs(ct["v2"]))
+    bonded = tb.solve(make_case(nu_F=1.0)).contact
+    assert np.max(np.abs(ct["u2"])) < 0.5 * np.max(np.abs(bonded["u2"]))
+    assert np.all(ct["state"] == 1) or np.sum(ct["state"] == 0) <= 1   # slides (but x² = 0)
+
+
+# ------------------------------------------------------------------ 5. mirror symmetry
+def test_mirror_symmetry_for_equal_end_tractions():
+    res = tb.solve(make_case(tau_0=1.0, tau_max=1.0))
+    for f in (res.u, res.body["v"]):
+        assert np.max(np.abs(f[0] + f[0][::-1])) < 1e-10 * np.max(np.abs(f[0]))
+        assert np.max(np.abs(f[1] - f[1][::-1])) < 1e-10 * np.max(np.abs(f[1]))
+    ct = res.contact
+    np.testing.assert_array_equal(ct["state"], ct["state"][::-1])
+    assert np.max(np.abs(ct["pressure"] - ct["pressure"][::-1])) < 1e-9 * ct["pressure"].max()
+
+
+# ------------------------------------------------------------------ 6. global equilibrium
+@pytest.mark.parametrize("kw", [dict(), dict(tau_max=3.0, b=2.6)])
+def test_global_equilibrium_of_the_body(kw):
+    c = make_case(**kw)
+    S = tb.assemble(c)
+    res = tb.solve(c, system=S)
+    ct = res.contact
+    chart = c.chart()
+    T, N = chart.frame(ct["x2"])
+    # interface forces on the body, Cartesian: λ N + q g², g² = T/φ (dual basis on ω)
+    f_int = (ct["multiplier"] * N + ct["friction_force"] * T / S.phi).sum(axis=1)
+    TR = chart.frame(np.array([np.pi / 2]))[0][:, 0]
+    TL = chart.frame(np.array([-np.pi / 2]))[0][:, 0]
+    f_ext = c.h * (c.tau_max * TR - c.tau_0 * TL)      # resultant of the end tractions
+    # (equal up to the interpolation error of the rigid translations in curvilinear components)
+    assert np.linalg.norm(f_int + f_ext) < 2e-3 * np.linalg.norm(f_ext)
+    # the discrete load vector has the right resultant
+    fV = S.F[S.nU:S.nU + S.nV].reshape(2, c.N2, c.N3_body)
+    X2, X3 = S.body.grid.mesh()
+    psi = chart.psi(X2, X3)[0]
+    Tn, Nn = chart.frame(S.body.grid.x2)
+    f_load = (fV[0][None] / psi[None] * Tn[:, :, None] + fV[1][None] * Nn[:, :, None]).sum((1, 2))
+    np.testing.assert_allclose(f_load, f_ext, atol=1e-4 * np.linalg.norm(f_ext))
+
+
+# ------------------------------------------------------------------ 7. the paper's case
+def test_default_case_converges_from_zero():
+    c = make_case(N2=61, N3=13, N3_body=5)
+    res = tb.solve(c)
+    assert res.model == "two-body" and res.solver.status == "converged"
+    assert res.solver.method == "newton+eps-continuation"
+    assert res.solver.residual_history[0] == pytest.approx(1.0)     # x = 0
+    assert res.solver.residual_history[-1] < 1e-10
+    assert res.extra["eps_stages"][-1] == c.epsilon
+    assert sum(res.extra["stage_iterations"]) == res.solver.iterations
+    ct = res.contact
+    assert ct["state"].dtype == np.int8
+    for k in ("x2", "u2", "u3", "state", "gap", "traction", "pressure"):
+        assert ct[k].shape == (c.N2,)
+    assert res.body["v"].shape == (2, c.N2, c.N3_body)
+    assert res.body["X"].shape == res.body["U_cart"].shape == (2, c.N2, c.N3_body)
+    # the continuity of the normal displacement is exact
+    np.testing.assert_allclose(ct["v3"], ct["u3"], rtol=0, atol=1e-14)
+    # magnitudes near the paper's (1.70e-4 rad, -1.85e-4 m), both ends pulled outwards
+    assert 1.5e-4 < np.max(np.abs(ct["u2"])) < 1.9e-4
+    assert ct["u2"][-1] > 0 > ct["u2"][0]
+    assert -2.1e-4 < np.min(ct["u3"]) < -1.6e-4
+    assert np.all(ct["pressure"] > 0)                       # no tension on the interface
+    # stick in the interior (|s| < ε), sliding at the loaded ends
+    assert ct["state"][0] == ct["state"][-1] == 1
+    assert np.all(ct["state"][5:-5] == 0)
+    assert res.limiting_intervals()[0][0] == -np.pi / 2
+
+
+def test_failure_raises_with_history_and_partial_result():
+    # a circle cannot hold τ_max/τ_0 = 4 with ν_F = 0.1 (capstan: e^{0.1π} ≈ 1.37)
+    c = make_case(nu_F=0.1, tau_max=4.0)
+    with pytest.raises(ConvergenceError) as ei:
+        tb.solve(c, max_iter=30)
+    msg = str(ei.value)
+    assert "residual" in msg and "Try" in msg
+    assert ei.value.result.solver.status == "failed"
+    assert len(ei.value.result.solver.residual_history) > 5
+
+
+def test_eps_path_and_explicit_schedule():
+    c = make_case()
+    path = tb.solve_eps_path(c, [1e-4, 1e-6, 1e-8, 1e-10])
+    assert [p["eps"] for p in path] == [1e-4, 1e-6, 1e-8, 1e-10]
+    u2 = [p["max_abs_u2"] for p in path]
+    assert all(np.isfinite(u2)) and abs(u2[-1] - u2[-2]) < 1e-2 * u2[-1]
+    ref = tb.solve(c)
+    assert path[-1]["max_abs_u2"] == pytest.approx(np.max(np.abs(ref.contact["u2"])), rel=1e-8)
+    assert path[-1]["min_u3"] == pytest.approx(np.min(ref.contact["u3"]), rel=1e-8)
+    res = tb.solve(c, eps_schedule=[1e-3, 1e-5, 1e-7, 1e-9])
+    done = [st["eps"] for st in res.extra["stages"] if st["converged"]]
+    assert done[0] == 1e-3 and done[-1] == 1e-10
+    assert all(e in done for e in (1e-5, 1e-7, 1e-9))   # (failed stages are refined)
+    assert done == sorted(done, reverse=True)
+    np.testing.assert_allclose(res.u, ref.u, rtol=0, atol=1e-8 * np.abs(ref.u).max())
