@@ -146,8 +146,8 @@ def newton(residual_and_jacobian: Callable, x0, *, tol: float = 1e-10, max_iter:
             break
         st = st_new
         if stall_window and it >= stall_window and r > stall_factor * history[-1 - stall_window]:
-            message = (f"stagnated at iteration {it}: merit {r:.3e} vs {history[-1 - stall_window]:.3e}"
-                       f" {stall_window} steps earlier")
+            message = (f"stagnated at iteration {it}: merit {r:.3e} vs "
+                       f"{history[-1 - stall_window]:.3e} {stall_window} steps earlier")
             break
     return NewtonResult(x=x, iterations=it, history=history, converged=converged,
                         message=message, steps=steps, n_factorisations=n_fact,
