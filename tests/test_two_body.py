@@ -118,7 +118,7 @@ def test_friction_law_signs():
 # ------------------------------------------------------------------ 2. quadratic convergence
 def test_newton_converges_quadratically():
     c = make_case()
-    res = tb.solve(c)
+    res = tb.solve(c, start="zero")
     assert res.solver.status == "converged"
     checked = 0
     for st, h in zip(res.extra["stages"], stage_histories(res)):
@@ -222,7 +222,7 @@ def test_global_equilibrium_of_the_body(kw):
 # ------------------------------------------------------------------ 7. the paper's case
 def test_default_case_converges_from_zero():
     c = make_case(N2=61, N3=13, N3_body=5)
-    res = tb.solve(c)
+    res = tb.solve(c, start="zero")
     assert res.model == "two-body" and res.solver.status == "converged"
     assert res.solver.method == "newton+eps-continuation"
     assert res.solver.residual_history[0] == pytest.approx(1.0)     # x = 0
@@ -252,6 +252,8 @@ def test_failure_raises_with_history_and_partial_result():
     # a circle cannot hold τ_max/τ_0 = 4 with ν_F = 0.1 (capstan: e^{0.1π} ≈ 1.37)
     c = make_case(nu_F=0.1, tau_max=4.0)
     with pytest.raises(ConvergenceError) as ei:
+        tb.solve(c, max_iter=30, start="zero")
+    with pytest.raises(ConvergenceError):                  # the default start fails the same way
         tb.solve(c, max_iter=30)
     msg = str(ei.value)
     assert "residual" in msg and "Try" in msg
@@ -274,3 +276,17 @@ def test_eps_path_and_explicit_schedule():
     assert all(e in done for e in (1e-5, 1e-7, 1e-9))   # (failed stages are refined)
     assert done == sorted(done, reverse=True)
     np.testing.assert_allclose(res.u, ref.u, rtol=0, atol=1e-8 * np.abs(ref.u).max())
+
+
+@pytest.mark.parametrize("kw", [{}, {"nu_F": 0.1}, {"nu_F": 0.3}, {"h": 1 / 32}, {"E": 1000.0},
+                                {"tau_max": 4.0}, {"b": 3.0}])
+def test_tied_predictor_start_matches_the_continuation_from_zero(kw):
+    """The default start (bonded solution + consistent stick slips, then Newton at the target
+    ε) reaches the same solution as the ε-continuation from x = 0, in at most 10 steps."""
+    c = make_case(**kw)
+    a = tb.solve(c)
+    b = tb.solve(c, start="zero")
+    assert a.extra["start"] == "tied" and a.solver.iterations <= 10
+    assert b.extra["start"] == "zero"
+    np.testing.assert_allclose(a.u, b.u, rtol=0, atol=1e-9 * np.abs(b.u).max())
+    np.testing.assert_array_equal(a.contact["state"], b.contact["state"])

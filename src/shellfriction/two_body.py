@@ -284,6 +284,24 @@ def bonded_solution(system: "TwoBodySystem") -> np.ndarray:
     return S.to_physical(y)
 
 
+def tied_predictor(system: "TwoBodySystem", eps: float) -> np.ndarray:
+    """A starting point for Newton at the target ε in the solver layout: the bonded solution (one
+    linear solve from zero: the tied problem is Model B's ν_F → ∞ limit), with each interface
+    node's slip set to the value that the linear (stick) branch of the law needs to carry the
+    bonded shear force, s_k = -q_k ε / (ν_F λ_k φ_k). Where the bonded shear exceeds the friction
+    bound this slip exceeds ε and Newton moves the node to the sliding branch; elsewhere the
+    predictor already satisfies the equations up to O(ε). Nodes in tension keep w = 0."""
+    S = system
+    y = S.to_solver(bonded_solution(S))
+    q_needed = S.residual_y(y, eps)[S.iv2]      # with w = 0 the law carries no shear
+    lam = y[S.il]
+    ok = lam > 0
+    s_k = np.zeros(S.N2)
+    s_k[ok] = -q_needed[ok] * eps / (S.nu_F * lam[ok] * S.phi[ok])
+    y[S.iv2] = s_k / S.phi
+    return y
+
+
 def _tangent_traction(chart, scale):
     def trac(x2, x3):
         T = chart.frame(np.asarray(x2, float).ravel())[0]
@@ -401,8 +419,14 @@ def solve(case, *, eps_schedule=None, tol: float = 1e-10, max_iter: int = 400,
           stage_tol: float = 1e-6, stage_max_iter: int = 40, lm: float = 1e-3,
           x0=None, eps0=None, ratio: float = 0.1, max_refinements: int = 6,
           predictor: bool = True, stall_window: int | None = 8,
-          system: TwoBodySystem | None = None) -> Result:
-    """Solve Model B by semismooth Newton with ε-continuation, from x = 0 by default.
+          system: TwoBodySystem | None = None, start: str = "tied") -> Result:
+    """Solve Model B by semismooth Newton.
+
+    ``start="tied"`` (default): one linear solve for the bonded solution, the
+    :func:`tied_predictor`, then Newton directly at the target ε (2–7 steps on the paper's
+    sweeps); if that does not converge, the ε-continuation from x = 0 below takes over (and the
+    result says so in ``extra["start"]``). ``start="zero"``: the ε-continuation from x = 0
+    (or ``x0``), robust on every case of the comparison sweeps and tested as such.
 
     Parameters
     ----------
@@ -442,10 +466,44 @@ def solve(case, *, eps_schedule=None, tol: float = 1e-10, max_iter: int = 400,
     included), ``eps_stages`` and ``stage_iterations``. Raises ConvergenceError on failure.
     A final stage that starts below ``tol`` (possible after the Euler predictor) takes no step.
     """
-    return _solve(case, eps_schedule=eps_schedule, tol=tol, max_iter=max_iter,
-                  stage_tol=stage_tol, stage_max_iter=stage_max_iter, lm=lm, x0=x0, eps0=eps0,
-                  ratio=ratio, max_refinements=max_refinements, predictor=predictor,
-                  stall_window=stall_window, system=system)[0]
+    if start not in ("tied", "zero"):
+        raise ValueError(f"start must be 'tied' or 'zero', not {start!r}")
+    if start == "tied" and x0 is None and eps_schedule is None:
+        t0 = time.perf_counter()
+        sys_ = system if system is not None else assemble(case)
+        t_asm = time.perf_counter() - t0
+        if sys_.f_scale > 0.0:
+            eps = float(case.epsilon)
+            y0 = tied_predictor(sys_, eps)
+            nr = _newton_stage(sys_, y0, eps, tol, min(max_iter, 40), lm, True, stall_window)
+            if nr.converged:
+                info = SolverInfo(
+                    status="converged",
+                    message=f"converged: {nr.iterations} Newton steps at eps = {eps:.3g} m from "
+                            f"the tied predictor (1 linear solve), scaled residual "
+                            f"{nr.history[-1]:.2e}",
+                    iterations=nr.iterations, seconds=time.perf_counter() - t0,
+                    residual_history=[float(r) for r in nr.history],
+                    timings=dict(assembly=t_asm, **nr.timings), method="newton+tied-predictor",
+                    n_factorisations=nr.n_factorisations + 1, n_solves=nr.n_factorisations + 1)
+                lam = nr.x[sys_.il]
+                extra = dict(start="tied", stages=[dict(eps=eps, iterations=nr.iterations,
+                                                        converged=True, residual=nr.history[-1],
+                                                        tol=tol, message=nr.message)],
+                             eps_stages=[eps], stage_iterations=[nr.iterations],
+                             n_dofs=int(sys_.n), d_ref=sys_.d_ref, tol=tol, lm=lm,
+                             n_sliding=int(np.sum(np.abs(sys_.slip_y(nr.x)) >= eps)),
+                             n_tension=int(np.sum(lam < 0)))
+                return _result(sys_, nr.x, eps, info, extra, _params(case))
+        system = sys_
+    res = _solve(case, eps_schedule=eps_schedule, tol=tol, max_iter=max_iter,
+                 stage_tol=stage_tol, stage_max_iter=stage_max_iter, lm=lm, x0=x0, eps0=eps0,
+                 ratio=ratio, max_refinements=max_refinements, predictor=predictor,
+                 stall_window=stall_window, system=system)[0]
+    res.extra["start"] = "zero" if start == "zero" or x0 is None else "x0"
+    if start == "tied" and eps_schedule is None and x0 is None:
+        res.extra["start"] = "zero (tied predictor did not converge)"
+    return res
 
 
 def _solve(case, *, eps_schedule, tol, max_iter, stage_tol, stage_max_iter, lm, x0, eps0, ratio,
