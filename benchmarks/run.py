@@ -43,6 +43,8 @@ def measure_size(N2: int, repeat: int, what: str) -> dict:
     import resource
 
     import numpy as np
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spl
 
     from shellfriction import Case
     from shellfriction import shell_model
@@ -86,16 +88,15 @@ def measure_size(N2: int, repeat: int, what: str) -> dict:
         for _ in range(repeat):
             t = time.perf_counter()
             r = two_body.solve(case)
-            tB.append(time.perf_counter() - t)
+            tB.append(time.perf_counter() - t - r.solver.timings.get("assembly", 0.0))
             itB.append(r.solver.iterations)
             sysB = two_body.assemble(case)
-            J = sysB.jacobian_at_zero() if hasattr(sysB, "jacobian_at_zero") else None
-            if J is not None:
-                t = time.perf_counter()
-                Fb = Factor(J, "superlu")
-                Fb.solve(np.ones(J.shape[0]))
-                floorB.append(time.perf_counter() - t)
-        out.update(model_B=median(tB), B_iterations=int(median(itB)))
+            # the floor of Model B: one LU (the Newton step's solver) of its Jacobian
+            J = sysB.jacobian_y(np.zeros(sysB.n), case.epsilon)
+            t = time.perf_counter()
+            spl.splu(sp.csc_matrix(J), permc_spec="COLAMD").solve(np.ones(J.shape[0]))
+            floorB.append(time.perf_counter() - t)
+        out.update(model_B=median(tB), B_iterations=int(median(itB)))   # without assembly
         if floorB:
             out.update(floor_B=median(floorB), B_ratio=median(tB) / median(floorB))
     out["peak_rss_MB"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024

@@ -44,12 +44,19 @@ def richardson(vals):
     if d1 == 0 or d2 == 0 or d1 * d2 < 0:
         return float("nan"), f3
     p = np.log2(abs(d1 / d2))
+    if p <= 0.3:                      # not in the asymptotic range: no extrapolation
+        return float(p), float("nan")
     return float(p), float(f3 + d2 / (2**p - 1))
 
 
 def interval(res):
-    """The right limiting-equilibrium interval away from the end point (x2 > 0)."""
-    iv = [i for i in res.limiting_intervals() if i[0] > 0 and i[1] < np.pi / 2 - 1e-9]
+    """Model A: the right limiting-equilibrium interval away from the end node (x2 > 0);
+    Model B: the sliding interval that reaches x2 = π/2."""
+    ivs = res.limiting_intervals()
+    if res.model == "shell":
+        iv = [i for i in ivs if i[0] > 0 and i[1] < np.pi / 2 - 1e-9]
+    else:
+        iv = [i for i in ivs if i[1] > np.pi / 2 - 1e-9]
     return iv[0] if iv else [float("nan"), float("nan")]
 
 
@@ -74,7 +81,8 @@ def run(model: str, levels: int, out: Path):
         w.writeheader()
         w.writerows(rows)
     lines = [f"## {model}: grid convergence of the paper's default case", "",
-             "| N2 | N3 | N3_body | max abs(u2) (rad) | min u3 (m) | limiting interval (x2 > 0) "
+             "| N2 | N3 | N3_body | max abs(u2) (rad) | min u3 (m) | limiting interval (x2 > 0; "
+             "Model B: sliding at the right end) "
              "| Newton/active-set iterations | s |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['N2']} | {r['N3']} | {r['N3_body']} | {r['max_abs_u2']:.6e} | "
@@ -91,6 +99,9 @@ def run(model: str, levels: int, out: Path):
     for key, (order, value) in lim.items():
         ref = p.get(key)
         diff = f"{(value - ref) / abs(ref):+.1%}" if ref else "—"
+        if not np.isfinite(value):
+            value, diff = rows[-1][key], "(finest grid; no extrapolation)" + (
+                f" {(rows[-1][key] - ref) / abs(ref):+.1%}" if ref else "")
         lines.append(f"| {key} | {value:.6g} | {order:.2f} | {ref if ref is not None else '—'} "
                      f"| {diff} |")
     text = "\n".join(lines) + "\n"
