@@ -140,33 +140,28 @@ def describe(s, key):
             f"{np.array2string(local, precision=2)}, fitted order {observed_order(s['hs'], e):.3f}")
 
 
-def test_gap_on_the_contact_curve(study):
-    msg = describe(study, "top")
+def check_gap(study, key, order, final):
+    """Monotone shrinking gap, fitted order and final relative gap for one vertex set."""
+    msg = describe(study, key)
     print("\n" + msg)
-    e = np.array(study["top"])
+    e = np.array(study[key])
     assert np.all(np.diff(e) < 0), msg
-    assert observed_order(study["hs"], e) >= 1.4, msg
-    assert e[-1] < 0.01, msg
+    assert observed_order(study["hs"], e) >= order, msg
+    assert e[-1] < final, msg
+
+
+def test_gap_on_the_contact_curve(study):
+    check_gap(study, "top", 1.4, 0.01)
 
 
 def test_gap_away_from_the_singular_corners(study):
-    msg = describe(study, "far")
-    print("\n" + msg)
-    e = np.array(study["far"])
-    assert np.all(np.diff(e) < 0), msg
-    assert observed_order(study["hs"], e) >= 1.4, msg
-    assert e[-1] < 0.01, msg
+    check_gap(study, "far", 1.4, 0.01)
 
 
 def test_gap_over_all_vertices(study):
     """Limited by the r^0.745 corner singularity at the clamped–free corners (see the module
     docstring): monotone, fitted order ≥ 0.7, final gap < 2 % (measured ≤ 1.33 %)."""
-    msg = describe(study, "all")
-    print("\n" + msg)
-    e = np.array(study["all"])
-    assert np.all(np.diff(e) < 0), msg
-    assert observed_order(study["hs"], e) >= 0.7, msg
-    assert e[-1] < 0.02, msg
+    check_gap(study, "all", 0.7, 0.02)
 
 
 def test_resultant_of_the_applied_traction(study):
