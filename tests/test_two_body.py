@@ -290,3 +290,18 @@ def test_tied_predictor_start_matches_the_continuation_from_zero(kw):
     assert b.extra["start"] == "zero"
     np.testing.assert_allclose(a.u, b.u, rtol=0, atol=1e-9 * np.abs(b.u).max())
     np.testing.assert_array_equal(a.contact["state"], b.contact["state"])
+
+
+@pytest.mark.parametrize("kw", [{}, {"nu_F": 0.3}, {"h": 1 / 32}, {"b": 3.0}])
+def test_condensed_newton_matches_the_sparse_newton(kw):
+    """Static condensation onto the interface is exact: the same solution, branch partition and
+    Newton iteration count as Newton on the full sparse system."""
+    c = make_case(**kw)
+    a = tb.solve_condensed(c)
+    b = tb.solve(c, condensed=False)
+    assert a.solver.method == "newton+condensed" and b.solver.method == "newton+tied-predictor"
+    np.testing.assert_allclose(a.u, b.u, rtol=0, atol=1e-9 * np.abs(b.u).max())
+    np.testing.assert_allclose(a.body["v"], b.body["v"], rtol=0, atol=1e-9 * np.abs(b.body["v"]).max())
+    np.testing.assert_array_equal(a.contact["state"], b.contact["state"])
+    np.testing.assert_allclose(a.contact["pressure"], b.contact["pressure"], rtol=1e-8)
+    assert a.solver.iterations == b.solver.iterations
