@@ -138,3 +138,20 @@ def test_limiting_intervals_are_runs_of_limiting_nodes(fig4_coarse):
         sel = (x2 >= lo) & (x2 <= hi)
         assert st[sel].all()
     assert sum(((x2 >= lo) & (x2 <= hi)).sum() for lo, hi in res.limiting_intervals()) == st.sum()
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_lcp_active_set_and_nnls_agree_on_random_spd_problems(seed):
+    """solvers.lcp: both methods give the LCP solution (KKT checked), on dense SPD W."""
+    from shellfriction.solvers.lcp import solve_lcp, solve_lcp_nnls
+
+    rng = np.random.default_rng(seed)
+    B = rng.standard_normal((40, 40))
+    W = B @ B.T + 40 * np.eye(40)
+    r0 = rng.standard_normal(40)
+    mu, it, hist, method = solve_lcp(r0, lambda js: W[:, js])
+    mu2 = solve_lcp_nnls(r0, W)
+    r = r0 - W @ mu
+    assert method == "active-set" and it == len(hist)
+    assert mu.min() >= 0 and r.max() <= 1e-10 and np.abs(mu * r).max() <= 1e-10
+    np.testing.assert_allclose(mu, mu2, atol=1e-9)

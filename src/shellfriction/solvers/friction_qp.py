@@ -22,10 +22,10 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
 
 from ..errors import ConvergenceError
+from .lcp import solve_lcp, solve_lcp_nnls
 from .sparse import Factor
 
 
@@ -135,49 +135,15 @@ def solve_friction_qp(K, f, G, *, max_iter: int = 60, method: str = "auto",
             for k, j in enumerate(new):
                 cols[j] = np.asarray(WZ[:, k]).ravel()
 
-    history = []
-    A = np.flatnonzero(r0 > 0)
-    mu = np.zeros(m)
-    it = 0
-    used = method
-    if method == "active-set":
-        seen = set()
-        while True:
-            it += 1
-            ensure(A)
-            mu = np.zeros(m)
-            if A.size:
-                WA = np.column_stack([cols[j] for j in A])
-                mu[A] = sla.solve(WA[A], r0[A], assume_a="pos")
-                r = r0 - WA @ mu[A]
-            else:
-                r = r0.copy()
-            inA = np.zeros(m, bool)
-            inA[A] = True
-            newA = np.flatnonzero((inA & (mu > 0)) | (~inA & (r > 0)))
-            history.append(dict(active=int(A.size), changed=int(np.setxor1d(A, newA).size),
-                                max_violation=float(max(r.max(), 0.0)),
-                                min_multiplier=float(mu.min()) if m else 0.0))
-            if np.array_equal(newA, A):
-                break
-            key = tuple(newA)
-            if key in seen or it >= max_iter:
-                used = "nnls"
-                break
-            seen.add(key)
-            A = newA
-    if used == "nnls":
-        ensure(range(m))
-        W = np.column_stack([cols[j] for j in range(m)])
-        W = 0.5 * (W + W.T)
-        R = sla.cholesky(W)                         # W = RᵀR
-        from scipy.optimize import nnls
+    def columns(js):
+        ensure(js)
+        return np.column_stack([cols[j] for j in js])
 
-        rhs = sla.solve_triangular(R, r0, trans="T")
-        mu, _ = nnls(R, rhs, maxiter=50 * m)
-        it += 1
-        history.append(dict(active=int((mu > 0).sum()), changed=-1, max_violation=float("nan"),
-                            min_multiplier=float(mu.min())))
+    if method == "nnls":
+        mu = solve_lcp_nnls(r0, columns(np.arange(m)))
+        it, history, used = 1, [], "nnls"
+    else:
+        mu, it, history, used = solve_lcp(r0, columns, max_iter)
     A = np.flatnonzero(mu > 0)
     u = u0 - F.solve(G[A].T @ mu[A]) if A.size else u0.copy()
     return _finish(K, f, G, u, mu, u0, it, used, history, F.n_solves,

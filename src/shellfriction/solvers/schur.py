@@ -20,6 +20,8 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spl
 
+from .lcp import solve_lcp
+
 
 def nested_dissection(n2: int, n3: int, leaf: int = 6) -> np.ndarray:
     """Geometric nested-dissection order of the nodes of an n2 × n3 grid (flat index
@@ -107,41 +109,12 @@ def solve_condensed_qp(S, w0, Gc, max_iter: int = 200):
     """The friction QP condensed on the contact DOFs: with S the Schur complement (SPD, dense),
     w₀ the contact values of the unconstrained minimiser and G_c (dense) the constraints, solve
     the dual LCP r = G_c w₀ - W μ ≤ 0, μ ≥ 0, μ ⊙ r = 0, W = G_c S⁻¹ G_cᵀ, by the primal–dual
-    active-set iteration with a Lawson–Hanson NNLS fallback (finite termination).
+    active-set iteration with a Lawson–Hanson NNLS fallback (:mod:`solvers.lcp`).
     Returns (w, μ, active, iterations, history, method)."""
     cS = sla.cho_factor(S)
     Z = sla.cho_solve(cS, Gc.T)              # S⁻¹ G_cᵀ
     W = Gc @ Z
     W = 0.5 * (W + W.T)
-    r0 = Gc @ w0
-    m = len(r0)
-    A = np.flatnonzero(r0 > 0)
-    seen = set()
-    hist = []
-    method = "active-set"
-    it = 0
-    mu = np.zeros(m)
-    while True:
-        it += 1
-        mu = np.zeros(m)
-        if A.size:
-            mu[A] = sla.solve(W[np.ix_(A, A)], r0[A], assume_a="pos")
-        r = r0 - W[:, A] @ mu[A]
-        inA = np.zeros(m, bool)
-        inA[A] = True
-        newA = np.flatnonzero((inA & (mu > 0)) | (~inA & (r > 0)))
-        hist.append(dict(active=int(A.size), changed=int(np.setxor1d(A, newA).size),
-                         max_violation=float(max(r.max(), 0.0)), min_multiplier=float(mu.min())))
-        if np.array_equal(newA, A):
-            break
-        if tuple(newA) in seen or it >= max_iter:
-            from scipy.optimize import nnls
-
-            R = sla.cholesky(W)
-            mu, _ = nnls(R, sla.solve_triangular(R, r0, trans="T"), maxiter=50 * m)
-            method = "nnls"
-            break
-        seen.add(tuple(newA))
-        A = newA
+    mu, it, hist, method = solve_lcp(Gc @ w0, lambda js: W[:, js], max_iter)
     w = w0 - Z @ mu
     return w, mu, mu > 0, it, hist, method
