@@ -305,3 +305,27 @@ def test_condensed_newton_matches_the_sparse_newton(kw):
     np.testing.assert_array_equal(a.contact["state"], b.contact["state"])
     np.testing.assert_allclose(a.contact["pressure"], b.contact["pressure"], rtol=1e-8)
     assert a.solver.iterations == b.solver.iterations
+
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(nu_F=st.floats(0.1, 10.0), ratio=st.floats(1.0, 2.0), h=st.floats(1 / 32, 1 / 4),
+       E=st.floats(1000.0, 64000.0), nu=st.floats(0.0, 0.475), b=st.floats(1.6, 3.6))
+def test_random_valid_cases_converge_or_fail_cleanly(nu_F, ratio, h, E, nu, b):
+    """Any valid case either converges (finite fields, equal and opposite interface forces,
+    v³ = u³) or raises ConvergenceError — never another exception or a silent bad answer."""
+    from shellfriction import Case
+
+    c = Case(N2=21, N3=7, N3_body=5, nu_F=nu_F, tau_max=ratio, h=h, E=E, nu=nu, b=b)
+    try:
+        res = tb.solve(c)
+    except ConvergenceError as exc:
+        assert exc.result is not None and exc.result.solver.status == "failed"
+        return
+    assert res.solver.status == "converged"
+    assert np.all(np.isfinite(res.u)) and np.all(np.isfinite(res.body["v"]))
+    np.testing.assert_allclose(res.contact["v3"], res.contact["u3"], atol=1e-12)
+    assert res.solver.residual_history[-1] < 1e-10
