@@ -21,7 +21,7 @@ def main(argv=None):
     ap.add_argument("--out", type=Path, default=Path(__file__).parent / "out")
     ns = ap.parse_args(argv)
     N3 = (ns.N2 - 1) // 5 + 1
-    case = Case(N2=ns.N2, N3=N3, N3_body=(ns.N2 - 1) // 25 + 1)
+    case = Case(N2=ns.N2, N3=N3, N3_body=max(5, (ns.N2 - 1) // 25 + 1))
     rows = solve_eps_path(case)
     lines = [f"## Model B as ε → 0 (N2 = {case.N2}, N3 = {case.N3}, N3_body = {case.N3_body})", "",
              "| ε (m) | max abs(u2) (rad) | min u3 (m) | sliding nodes | sliding intervals | "
