@@ -71,6 +71,13 @@ class Result:
     body: dict | None = None
     extra: dict = field(default_factory=dict)
 
+    def __repr__(self) -> str:
+        s = self.summary()
+        return (f"<Result {self.model} on {self.N2}x{self.N3}: max|u2| = "
+                f"{s['max_abs_u2']['value']:.4e} rad at x2 = {s['max_abs_u2']['x2']:.4f}, "
+                f"min u3 = {s['min_u3']['value']:.4e} m, {int(np.sum(self.contact['state']))} "
+                f"limiting nodes, solver {self.solver.status} in {self.solver.iterations} it>")
+
     @property
     def N2(self) -> int:
         return len(self.x2)
