@@ -296,3 +296,14 @@ def test_condition_1_report():
         assert rep.min_hH == pytest.approx(0.1 * 2.0 / (2 * 9.0), rel=1e-14)
     with pytest.raises(ParameterError, match="'h'"):
         ch.condition_1(-0.1)
+
+
+def test_condition_1_accepts_its_own_stated_bound():
+    """h = tol / max H (the bound that the error message states) is accepted despite rounding
+    of h·κ/2; a hair above it is refused (regression: h = 1.0 on a = b = 2 was refused with
+    'h*H = 0.25 exceeds tol 0.25')."""
+    from shellfriction.geometry import Ellipse, FoundationChart
+
+    ch = FoundationChart(Ellipse(2.0, 2.0), 1.0)
+    assert ch.condition_1(1.0, 0.25).ok
+    assert not ch.condition_1(1.0 * (1 + 1e-9), 0.25).ok

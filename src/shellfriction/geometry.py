@@ -296,8 +296,9 @@ class FoundationChart:
         hH = h * s["H"]
         h2K = h * h * s["K"]
         holds = bool(np.all(h2K >= 0) and np.all(h2K < hH))
+        # (1 + 1e-12): h·κ/2 is rounded, so h = tol / max H itself must not be refused
         return ConditionReport(max_hH=float(hH.max()), min_hH=float(hH.min()), tol=tol,
-                               holds=holds, small=bool(hH.max() <= tol))
+                               holds=holds, small=bool(hH.max() <= tol * (1 + 1e-12)))
 
 
 def _sample_x2(n: int) -> np.ndarray:
