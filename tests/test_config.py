@@ -417,3 +417,11 @@ def test_parse_value_only_parameter_errors(key, text):
         Case().with_param(key, v)
     except ParameterError:
         pass
+
+
+@pytest.mark.parametrize("expr", ["1/0", "sin", "lambda: 1", "log(x)"])
+def test_formula_evaluation_errors_name_the_formula_key(expr):
+    """Regression: evaluation failures of a formula used to be reported against 'profile'."""
+    with pytest.raises(ParameterError) as ei:
+        Case(profile="formula", profile_y=expr, profile_z="2*cos(x)")
+    assert ei.value.name == "profile_y" and expr in str(ei.value)

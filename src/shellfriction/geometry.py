@@ -95,8 +95,9 @@ class FormulaProfile(Profile):
         self.y_expr, self.z_expr = str(y), str(z)
         self._f = [self._compile("y", self.y_expr), self._compile("z", self.z_expr)]
         probe = self._eval(np.linspace(-HALF_PI, HALF_PI, 7))
-        if not np.all(np.isfinite(probe)):
-            raise ParameterError("profile", f"y={y!r}, z={z!r}", "formulas finite on [-pi/2, pi/2]")
+        for key, expr, row in (("y", self.y_expr, probe[0]), ("z", self.z_expr, probe[1])):
+            if not np.all(np.isfinite(row)):
+                raise ParameterError(f"profile.{key}", expr, "a formula finite on [-pi/2, pi/2]")
 
     def _compile(self, key, expr):
         try:
@@ -113,13 +114,16 @@ class FormulaProfile(Profile):
     def _eval(self, x):
         x = np.asarray(x, float)
         out = []
-        for code in self._f:
+        for key, expr, code in (("y", self.y_expr, self._f[0]), ("z", self.z_expr, self._f[1])):
             try:
-                val = eval(code, {"__builtins__": {}}, {**self._NS, "x": x})  # noqa: S307
+                with np.errstate(all="ignore"):
+                    val = eval(code, {"__builtins__": {}}, {**self._NS, "x": x})  # noqa: S307
+                val = np.broadcast_to(np.asarray(val, float), x.shape)
             except Exception as exc:  # noqa: BLE001 - report any evaluation failure
-                raise ParameterError("profile", f"{self.y_expr!r}, {self.z_expr!r}",
-                                     "formulas evaluable on [-pi/2, pi/2]", str(exc)) from None
-            out.append(np.broadcast_to(np.asarray(val, float), x.shape))
+                raise ParameterError(f"profile.{key}", expr,
+                                     "a formula in x evaluable on [-pi/2, pi/2]",
+                                     f"{type(exc).__name__}: {exc}") from None
+            out.append(val)
         return np.array(out)
 
     # 8th-order central-difference weights for derivatives 1, 2, 3 (offsets -4..4)
