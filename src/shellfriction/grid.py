@@ -99,6 +99,18 @@ class Grid:
         return np.outer(self.weights2(), self.weights3())
 
     # --- difference operators on the grid (acting on flat nodal vectors)
+    def contact_last_order(self, free) -> tuple[np.ndarray, np.ndarray]:
+        """Orders for a factorisation that carries the top row's Schur complement, on a grid
+        whose bottom row is clamped: (contact, interior), positions in the sorted free-DOF index
+        array ``free`` of the top-row DOFs ([u² row, u³ row]) and of every other free DOF, the
+        latter node by node (both components together) in nested-dissection order."""
+        top = np.concatenate([self.dofs(self.row(-1), 0), self.dofs(self.row(-1), 1)])
+        nodes = nested_dissection(self.N2, self.N3 - 2)          # rows 1 .. N3-2
+        i2, i3 = np.divmod(nodes, self.N3 - 2)
+        full = i2 * self.N3 + (i3 + 1)
+        inner = np.column_stack([full, full + self.n_nodes]).ravel()
+        return np.searchsorted(free, top), np.searchsorted(free, inner)
+
     def D2(self, order: int = 1) -> sp.csr_matrix:
         """∂/∂x² (order 1), ∂²/∂x²² (2) or ∂⁴/∂x²⁴ (4) on flat nodal vectors."""
         return sp.kron(diff_matrix(self.N2, self.dx2, order), sp.identity(self.N3), "csr")
@@ -106,6 +118,36 @@ class Grid:
     def D3(self, order: int = 1) -> sp.csr_matrix:
         """∂/∂x³ (order 1), ∂²/∂x³² (2) or ∂⁴/∂x³⁴ (4) on flat nodal vectors."""
         return sp.kron(sp.identity(self.N2), diff_matrix(self.N3, self.dx3, order), "csr")
+
+
+def nested_dissection(n2: int, n3: int, leaf: int = 6) -> np.ndarray:
+    """Geometric nested-dissection order of the nodes of an n2 × n3 grid (flat index
+    i2 * n3 + i3): recursively split the longer side by a separator line, order both halves,
+    then the separator."""
+    out: list[np.ndarray] = []
+
+    def rec(a2, b2, a3, b3):
+        w2, w3 = b2 - a2, b3 - a3
+        if w2 <= 0 or w3 <= 0:
+            return
+        if w2 * w3 <= leaf * leaf or min(w2, w3) <= 2:
+            i2, i3 = np.meshgrid(np.arange(a2, b2), np.arange(a3, b3), indexing="ij")
+            out.append((i2 * n3 + i3).ravel())
+            return
+        if w2 >= w3:
+            m = (a2 + b2) // 2
+            rec(a2, m, a3, b3)
+            rec(m + 1, b2, a3, b3)
+            out.append(m * n3 + np.arange(a3, b3))
+        else:
+            m = (a3 + b3) // 2
+            rec(a2, b2, a3, m)
+            rec(a2, b2, m + 1, b3)
+            out.append(np.arange(a2, b2) * n3 + m)
+
+    rec(0, n2, 0, n3)
+    return np.concatenate(out)
+
 
 
 def trapezoid_weights(n: int, h: float) -> np.ndarray:

@@ -48,15 +48,8 @@ class ShellSystem:
 
     def orderings(self):
         """(contact, interior_order) in free-DOF indices: the contact row last, every other
-        free node in geometric nested-dissection order, both components of a node together."""
-        from .solvers.schur import nested_dissection
-
-        g = self.body.grid
-        nodes = nested_dissection(g.N2, g.N3 - 2)            # rows 1 .. N3-2
-        i2, i3 = np.divmod(nodes, g.N3 - 2)
-        full = i2 * g.N3 + (i3 + 1)
-        dofs = np.column_stack([full, full + g.n_nodes]).ravel()
-        return np.searchsorted(self.free, self.top), np.searchsorted(self.free, dofs)
+        free node in geometric nested-dissection order (:meth:`Grid.contact_last_order`)."""
+        return self.body.grid.contact_last_order(self.free)
 
     def expand(self, Ufree) -> np.ndarray:
         U = np.zeros(self.body.n_dofs)

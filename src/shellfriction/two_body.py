@@ -707,19 +707,15 @@ def _body_schur(body: ElasticBody, f):
     """Schur complement of the overlying body on its contact row (x³ = 0), and the condensed
     load: S_B = K_cc - K_ci K_ii⁻¹ K_ic, g_B = f_c - K_ci K_ii⁻¹ f_i (K_ii is SPD: the contact row
     holds the body like a clamp). Returns S_B, g_B and a function recovering V from v_c."""
-    import scipy.sparse.linalg as spl
+    from .solvers.sparse import Factor
 
     g = body.grid
     c = np.concatenate([g.dofs(g.row(0), 0), g.dofs(g.row(0), 1)])
     i = np.setdiff1d(np.arange(body.n_dofs), c)
     K = body.K.tocsc()
     Kii, Kic, Kcc = K[i][:, i], K[i][:, c], K[c][:, c].toarray()
-    lu = spl.splu(Kii.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                  options=dict(SymmetricMode=True))
-    KicD = Kic.toarray()
-    X = np.empty_like(KicD)
-    for j in range(KicD.shape[1]):
-        X[:, j] = lu.solve(np.ascontiguousarray(KicD[:, j]))
+    lu = Factor(Kii)
+    X = lu.solve(Kic.toarray())
     xf = lu.solve(f[i])
     S = Kcc - (Kic.T @ X)
     S = 0.5 * (S + S.T)
@@ -737,15 +733,9 @@ def _body_schur(body: ElasticBody, f):
 def _foundation_schur(fnd: ElasticBody, free):
     """Schur complement of the foundation (bottom clamped) on its top row, by one contact-last
     factorisation (:class:`~shellfriction.solvers.schur.CondensedFactor`)."""
-    from .solvers.schur import CondensedFactor, nested_dissection
+    from .solvers.schur import CondensedFactor
 
-    g = fnd.grid
-    top = np.concatenate([g.dofs(g.row(-1), 0), g.dofs(g.row(-1), 1)])
-    nodes = nested_dissection(g.N2, g.N3 - 2)
-    i2, i3 = np.divmod(nodes, g.N3 - 2)
-    full = i2 * g.N3 + (i3 + 1)
-    inner = np.column_stack([full, full + g.n_nodes]).ravel()
-    contact, interior = np.searchsorted(free, top), np.searchsorted(free, inner)
+    contact, interior = fnd.grid.contact_last_order(free)
     F = CondensedFactor(fnd.K[free][:, free], interior, contact)
     return F.schur(), F, contact
 

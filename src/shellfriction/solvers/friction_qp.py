@@ -110,7 +110,7 @@ def solve_friction_qp(K, f, G, *, max_iter: int = 60, method: str = "auto",
         :mod:`solvers.schur`), "active-set" (sparse PDAS with lazily computed constraint
         columns), or "nnls" (dense exact LCP, for cross-checks).
     contact : indices of the unknowns that G touches; interior_order : a fill-reducing order of
-        the others (e.g. :func:`solvers.schur.nested_dissection`).
+        the others (e.g. :meth:`Grid.contact_last_order`).
     factor : an existing factorisation of K to reuse (active-set / nnls).
     """
     if method == "auto":

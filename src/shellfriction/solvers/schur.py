@@ -1,7 +1,8 @@
 """Static condensation onto the contact row by one sparse factorisation.
 
 The friction constraints touch only the contact-row unknowns c. Ordering every other unknown
-first (geometric nested dissection of the structured grid) and the contact row last, a single
+first (geometric nested dissection of the structured grid, :meth:`Grid.contact_last_order`) and
+the contact row last, a single
 LU factorisation P K Pᵀ = L U without pivoting (K is SPD) carries the Schur complement in its
 trailing block:
 
@@ -21,35 +22,6 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spl
 
 from .lcp import solve_lcp
-
-
-def nested_dissection(n2: int, n3: int, leaf: int = 6) -> np.ndarray:
-    """Geometric nested-dissection order of the nodes of an n2 × n3 grid (flat index
-    i2 * n3 + i3): recursively split the longer side by a separator line, order both halves,
-    then the separator."""
-    out: list[np.ndarray] = []
-
-    def rec(a2, b2, a3, b3):
-        w2, w3 = b2 - a2, b3 - a3
-        if w2 <= 0 or w3 <= 0:
-            return
-        if w2 * w3 <= leaf * leaf or min(w2, w3) <= 2:
-            i2, i3 = np.meshgrid(np.arange(a2, b2), np.arange(a3, b3), indexing="ij")
-            out.append((i2 * n3 + i3).ravel())
-            return
-        if w2 >= w3:
-            m = (a2 + b2) // 2
-            rec(a2, m, a3, b3)
-            rec(m + 1, b2, a3, b3)
-            out.append(m * n3 + np.arange(a3, b3))
-        else:
-            m = (a3 + b3) // 2
-            rec(a2, b2, a3, m)
-            rec(a2, b2, m + 1, b3)
-            out.append(np.arange(a2, b2) * n3 + m)
-
-    rec(0, n2, 0, n3)
-    return np.concatenate(out)
 
 
 class CondensedFactor:
