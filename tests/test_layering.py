@@ -7,7 +7,7 @@ argument -- and each import of another package module must be permitted by :data
 
 Layers, lowest first::
 
-    errors -> geometry -> grid -> materials (foundation, shell, friction) -> solvers/*
+    errors -> expr -> geometry -> grid -> materials (foundation, shell, friction) -> solvers/*
       -> models (shell_model, two_body) -> compare -> data (config, results, io)
       -> apps (sweep, plot, paper) -> api -> package (__init__: the facade) -> cli
 
@@ -32,10 +32,11 @@ PKG_DIR = Path(shellfriction.__file__).resolve().parent
 
 # ================================================================================ the rules
 #: layer of every group, lowest first
-LAYERS = ("errors", "geometry", "grid", "materials", "solvers", "models", "compare", "data",
+LAYERS = ("errors", "expr", "geometry", "grid", "materials", "solvers", "models", "compare", "data",
           "apps", "api", "package", "cli")
 LAYER_OF_GROUP = {
-    "errors": "errors", "geometry": "geometry", "grid": "grid", "materials": "materials",
+    "errors": "errors", "expr": "expr", "geometry": "geometry", "grid": "grid",
+    "materials": "materials",
     "solvers": "solvers", "models": "models", "compare": "compare",
     "config": "data", "results": "data", "io": "data",
     "apps": "apps", "api": "api", "package": "package", "cli": "cli",
@@ -46,10 +47,12 @@ LAYER_OF_GROUP = {
 #: verification.* are grouped by their first component, the package root "" is "package"
 GROUP_OF_MODULE = {
     "errors": "errors",
-    "geometry": "geometry",
-    "grid": "grid",
+    "expr": "expr",
+    "geometry": "geometry", "surfaces": "geometry", "chart": "geometry",
+    "grid": "grid", "mesh": "grid",
+    "elasticity": "materials",
     "foundation": "materials", "shell": "materials", "friction": "materials",
-    "shell_model": "models", "two_body": "models",
+    "shell_model": "models", "two_body": "models", "resources": "models",
     "compare": "compare",
     "config": "config", "results": "results", "io": "io",
     "sweep": "apps", "plot": "apps", "paper": "apps",
@@ -69,12 +72,13 @@ def _up_to(layer: str) -> frozenset:
 #: importer group -> the groups it may import (its own group included where allowed)
 ALLOWED: dict[str, frozenset] = {
     "errors":       frozenset(),
-    "geometry":     frozenset({"errors"}),
-    "grid":         frozenset({"errors", "geometry"}),
+    "expr":         frozenset({"errors"}),                      # the safe formula parser
+    "geometry":     frozenset({"errors", "expr", "geometry"}),
+    "grid":         frozenset({"errors", "geometry", "grid"}),
     "materials":    frozenset({"errors", "geometry", "grid", "materials"}),
     "solvers":      frozenset({"errors", "solvers"}),           # pure linear algebra
-    "models":       frozenset({"errors", "geometry", "grid", "materials", "solvers", "models",
-                               "results"}),                     # results: plain data (exception)
+    "models":       frozenset({"errors", "expr", "geometry", "grid", "materials", "solvers",
+                               "models", "results"}),                     # results: plain data (exception)
     "compare":      _up_to("compare") | {"results"},            # results: plain data (exception)
     "results":      frozenset({"errors"}),                      # imported by models: stays low
     "config":       _up_to("data"),
