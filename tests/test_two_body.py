@@ -195,28 +195,116 @@ def test_mirror_symmetry_for_equal_end_tractions():
 
 
 # ------------------------------------------------------------------ 6. global equilibrium
-@pytest.mark.parametrize("kw", [dict(), dict(tau_max=3.0, b=2.6)])
-def test_global_equilibrium_of_the_body(kw):
-    c = make_case(**kw)
-    S = tb.assemble(c)
-    res = tb.solve(c, system=S)
-    ct = res.contact
+def _applied_resultant(c):
+    """Cartesian resultant (N per m of cylinder) of the loads on the overlying body, computed
+    here independently of the assembly: the end tractions h (τ_max T(π/2) - τ₀ T(-π/2)) and the
+    normal body force h f₀³ ∫ φ N dx² (Model A's shell load, per unit arc length h f₀³)."""
     chart = c.chart()
-    T, N = chart.frame(ct["x2"])
-    # interface forces on the body, Cartesian: λ N + q g², g² = T/φ (dual basis on ω)
-    f_int = (ct["multiplier"] * N + ct["friction_force"] * T / S.phi).sum(axis=1)
     TR = chart.frame(np.array([np.pi / 2]))[0][:, 0]
     TL = chart.frame(np.array([-np.pi / 2]))[0][:, 0]
-    f_ext = c.h * (c.tau_max * TR - c.tau_0 * TL)      # resultant of the end tractions
+    x2 = np.linspace(-np.pi / 2, np.pi / 2, 20001)
+    phi = chart.psi(x2, np.zeros_like(x2))[0]
+    f_body = c.h * getattr(c, "f0_3", 0.0) * np.trapezoid(phi * chart.frame(x2)[1], x2, axis=1)
+    return c.h * (c.tau_max * TR - c.tau_0 * TL) + f_body
+
+
+def _interface_resultant(S, c, res):
+    """Cartesian resultant of the interface forces on the body: λ N + q g², g² = T/φ."""
+    ct = res.contact
+    T, N = c.chart().frame(ct["x2"])
+    return (ct["multiplier"] * N + ct["friction_force"] * T / S.phi).sum(axis=1)
+
+
+_PATHS = {"default": lambda c, S: tb.solve(c, system=S),
+          "sparse": lambda c, S: tb.solve(c, system=S, condensed=False),
+          "continuation": lambda c, S: tb.solve(c, system=S, start="zero")}
+
+
+@pytest.mark.parametrize("path", sorted(_PATHS))
+@pytest.mark.parametrize("kw", [dict(), dict(tau_max=3.0, b=2.6),
+                                dict(tau_0=0.0, tau_max=0.0, f0_3=-8.0),
+                                dict(f0_3=-8.0), dict(tau_max=3.0, b=2.6, f0_3=-2.0)])
+def test_global_equilibrium_of_the_body(kw, path):
+    """The interface forces balance every applied load, in every solve path (the default one is
+    the condensed Newton for the f₀³ cases): the end tractions and the normal body force f₀³
+    (which Model B once accepted and ignored)."""
+    c = make_case(**kw)
+    S = tb.assemble(c)
+    res = _PATHS[path](c, S)
+    assert res.solver.status == "converged"
+    if path == "default" and "f0_3" in kw:
+        assert res.solver.method == "newton+condensed"
+    f_int = _interface_resultant(S, c, res)
+    f_ext = _applied_resultant(c)
     # (equal up to the interpolation error of the rigid translations in curvilinear components)
     assert np.linalg.norm(f_int + f_ext) < 2e-3 * np.linalg.norm(f_ext)
     # the discrete load vector has the right resultant
     fV = S.F[S.nU:S.nU + S.nV].reshape(2, c.N2, c.N3_body)
     X2, X3 = S.body.grid.mesh()
-    psi = chart.psi(X2, X3)[0]
-    Tn, Nn = chart.frame(S.body.grid.x2)
+    psi = c.chart().psi(X2, X3)[0]
+    Tn, Nn = c.chart().frame(S.body.grid.x2)
     f_load = (fV[0][None] / psi[None] * Tn[:, :, None] + fV[1][None] * Nn[:, :, None]).sum((1, 2))
-    np.testing.assert_allclose(f_load, f_ext, atol=1e-4 * np.linalg.norm(f_ext))
+    if "f0_3" not in kw:
+        np.testing.assert_allclose(f_load, f_ext, atol=1e-4 * np.linalg.norm(f_ext))
+    else:
+        # the body force's nodal loads carry rigid translations only up to their O(Δx²)
+        # interpolation error (its convergence: test_body_force_is_the_same_load_as_in_model_a)
+        assert np.linalg.norm(f_load - f_ext) < 2e-3 * np.linalg.norm(f_ext)
+        # exact: Σ_a N_a = 1, so the normal generalised loads sum to ∫∫ f·N √g = h f₀³ ∫ φ dx²
+        x2 = np.linspace(-np.pi / 2, np.pi / 2, 20001)
+        total = c.h * c.f0_3 * np.trapezoid(c.chart().psi(x2, 0 * x2)[0], x2)
+        assert fV[1].sum() == pytest.approx(total, rel=1e-6)
+
+
+def test_body_force_alone_is_carried_by_the_normal_reaction():
+    """τ = 0, f₀³ < 0: the total normal reaction Σ λ_k N_k equals minus the load resultant
+    h f₀³ ∫ φ N dx² and the interface is in compression (the scalar Σ λ_k is not conserved:
+    the body's hoop force carries part of the normal load)."""
+    c = make_case(tau_0=0.0, tau_max=0.0, f0_3=-8.0)
+    S = tb.assemble(c)
+    res = tb.solve(c, system=S)
+    ct = res.contact
+    N = c.chart().frame(ct["x2"])[1]
+    f_ext = _applied_resultant(c)
+    normal = (ct["multiplier"] * N).sum(axis=1)
+    assert np.linalg.norm(normal + f_ext) < 2e-3 * np.linalg.norm(f_ext)
+    assert np.all(ct["pressure"] > 0)
+    assert np.max(np.abs(ct["u3"])) > 0
+
+
+def test_body_force_is_the_same_load_as_in_model_a():
+    """Model A and Model B load the body with the same f₀³: their nodal normal loads agree
+    (trapezoid on the shell vs Q1 consistent load summed over the body's thickness), and the
+    Cartesian resultant of Model B's nodal loads converges to h f₀³ ∫ φ N dx² at second order."""
+    from shellfriction.shell import Shell
+
+    errs = []
+    for N2 in (41, 81):
+        c = make_case(tau_0=0.0, tau_max=0.0, f0_3=-5.0, N2=N2)
+        S = tb.assemble(c)
+        fV = S.F[S.nU:S.nU + S.nV].reshape(2, c.N2, c.N3_body)
+        fA = Shell(c.chart(), c.N2, c.E, c.nu, c.h).load(0.0, 0.0, c.f0_3)
+        np.testing.assert_allclose(fV[1].sum(axis=1)[1:-1], fA[c.N2:][1:-1], rtol=2e-3)
+        assert fV[1].sum() == pytest.approx(fA[c.N2:].sum(), rel=1e-3)
+        assert np.abs(fV[0]).max() < 1e-14 * np.abs(fV[1]).max()      # purely normal
+        Nn = c.chart().frame(S.body.grid.x2)[1]
+        f_load = (fV[1][None] * Nn[:, :, None]).sum((1, 2))
+        f_ext = _applied_resultant(c)
+        errs.append(np.linalg.norm(f_load - f_ext) / np.linalg.norm(f_ext))
+    assert errs[1] < errs[0] / 3.5, errs                  # O(Δx²): a factor ≈ 4
+
+
+def test_compare_with_a_body_force_is_as_close_as_without():
+    """compare() with f₀³ < 0 compares one problem: the relative error does not jump (it was
+    0.38 / 0.59 for f₀³ = -1 and 0.85 / 0.93 for -8 when Model B ignored f₀³)."""
+    from shellfriction import Case
+    from shellfriction.compare import compare
+
+    base = Case(N2=41, N3=11, N3_body=5)
+    e0 = compare(base).relative_error
+    for f in (-1.0, -8.0):
+        e = compare(base.replace(f0_3=f)).relative_error
+        assert e["u2"] <= e0["u2"] and e["u3"] <= e0["u3"], (f, e, e0)
 
 
 # ------------------------------------------------------------------ 7. the paper's case

@@ -9,7 +9,11 @@ the curvilinear components on the same chart X̄ = σ + x³N):
 * the overlying body, x³ ∈ (0, h), Lamé (λ, μ) of (E, ν); its end faces x² = ±π/2 carry the
   physical tractions τ_max T (right) and -τ₀ T (left), T = ∂₂X̄/ψ̄₂ the unit tangent: both ends
   are pulled in tension (ERRATA); its top x³ = h is traction-free. It has no Dirichlet condition:
-  it is held only through the interface.
+  it is held only through the interface. It carries Model A's normal body force f₀³ (N/m³, ≤ 0)
+  along the outward normal N, as the Cartesian density f₀³ (φ/ψ̄₂) N (:func:`normal_body_force`):
+  per unit volume of the lower-surface measure φ dx² dx³ that Model A's J uses (the shell load
+  ∫ h f₀³ u³ φ dx²), so that the resultant per unit arc length of ω is h f₀³ in both models
+  (a plain density f₀³ would carry h f₀³ (1 + hκ/2), 3 % more on the paper's circle).
 
 Interface x³ = 0 (the foundation's top row and the body's bottom row share the N2 nodes x²_k):
 
@@ -42,7 +46,8 @@ The discrete problem, unknowns x = (U_free, V, λ) (foundation without its clamp
 DOFs, one multiplier per interface node):
 
     R_U = K_F U + E_u3 λ + E_u2 q(x)      (forces on the foundation: -λ on u³_top, -q on u²_top)
-    R_V = K_B V - f_V - E_v3 λ - E_v2 q(x) (forces on the body: +λ on v³_bottom, +q on v²_bottom)
+    R_V = K_B V - f_V - E_v3 λ - E_v2 q(x) (forces on the body: +λ on v³_bottom, +q on v²_bottom;
+                                           f_V: end tractions and the body force f₀³)
     R_c = v³_bottom - u³_top
 
 The exact generalised Jacobian uses dg/ds = 1/ε on the stick branch and 0 on the sliding branch,
@@ -67,8 +72,8 @@ Globalisation (see :func:`solve`):
   stiffness ``c_lm · min(1, r) · Ē/L`` per unit arc length on the slip (r the scaled residual,
   c_lm = 1e-3 by default), which vanishes as r → 0. Elsewhere the step is the exact Newton step
   (a spring everywhere spoils the descent property: with c_lm = 1 it stalled for ν_F = 0.1);
-* continuation in ε: ε₀ = d_ref = τ_ref (π/2) max(a, b) / min(E, Ē), an upper bound of the
-  displacement scale (3.1e-3 m for the paper's case, whose displacements are ≈ 3e-4 m), so that
+* continuation in ε: ε₀ = d_ref = τ_ref (π/2) max(a, b) / min(E, Ē), with the traction scale
+  τ_ref = max(|τ₀|, |τ_max|, h|f₀³|) (Pa), an upper bound of the displacement scale (3.1e-3 m for the paper's case, whose displacements are ≈ 3e-4 m), so that
   the first stage is on the linear (stick) branch almost everywhere and nearly smooth (starting
   at 1e-2·d_ref stalled for ν_F = 10 with a thin soft body). Then ε is divided by 10 per stage
   down to the target; a stage that fails (or stagnates: the residual has not halved in 8 steps)
@@ -118,7 +123,7 @@ class TwoBodySystem:
     body: ElasticBody
     A: sp.csr_matrix            # constant part of ∂R/∂x (stiffnesses and the coupling), n × n
     Ay: sp.csr_matrix           # the same in the solver variables: A T
-    F: np.ndarray               # the load vector (nonzero only on body DOFs)
+    F: np.ndarray               # the load vector (nonzero only on body DOFs: tractions, f₀³)
     free: np.ndarray            # free foundation DOFs (indices into the full foundation vector)
     iu2: np.ndarray             # positions of u² / u³ of the foundation's top row
     iu3: np.ndarray
@@ -309,6 +314,20 @@ def _tangent_traction(chart, scale):
     return trac
 
 
+def normal_body_force(chart, f0_3: float):
+    """Model A's normal body force f₀³ (N/m³) on the overlying body, as the Cartesian density
+    function of (x², x³) for :meth:`ElasticBody.body_load`: f₀³ (φ/ψ̄₂) N, i.e. f₀³ per unit
+    volume of the lower-surface measure φ dx² dx³ (√g = ψ̄₂), resultant h f₀³ per unit arc length
+    of ω, the same as the shell load of Model A (:meth:`Shell.load`)."""
+    def force(x2, x3):
+        x2 = np.asarray(x2, float)
+        N = chart.frame(x2.ravel())[1].reshape((2,) + x2.shape)
+        psi = chart.psi(x2, x3)[0]
+        phi = chart.psi(x2, np.zeros_like(x2))[0]
+        return f0_3 * (phi / psi) * N
+    return force
+
+
 def assemble(case) -> TwoBodySystem:
     """Assemble Model B for a case (any object with the :class:`Case` attributes incl. N3_body)."""
     chart = case.chart()
@@ -343,10 +362,13 @@ def assemble(case) -> TwoBodySystem:
     Ay.sum_duplicates()
     fV = (bdy.edge_load("right", _tangent_traction(chart, float(case.tau_max)))
           + bdy.edge_load("left", _tangent_traction(chart, -float(case.tau_0))))
+    f0_3 = float(getattr(case, "f0_3", 0.0))
+    if f0_3 != 0.0:
+        fV = fV + bdy.body_load(normal_body_force(chart, f0_3))
     F = np.zeros(n)
     F[nU:nU + nV] = fV
     phi = chart.psi(gF.x2, np.zeros(N2))[0]
-    tau_ref = max(abs(float(case.tau_0)), abs(float(case.tau_max)))
+    tau_ref = max(abs(float(case.tau_0)), abs(float(case.tau_max)), abs(f0_3) * float(case.h))
     d_ref = (tau_ref if tau_ref > 0 else 1.0) * 0.5 * np.pi * max(case.a, case.b) \
         / min(case.E, case.E_bar)
     return TwoBodySystem(foundation=fnd, body=bdy, A=A, Ay=Ay, F=F, free=free, iu2=iu2,
