@@ -40,21 +40,64 @@ def test_kkt_conditions_of_the_discrete_solution(fig4_coarse):
     assert act.sum() > 0 and (~act).sum() > 0
 
 
+def feasible_cone_perturbations(u, K, G, rng, n, scale):
+    """n random points u + t d of the feasible set near u.
+
+    d is drawn in the feasible cone of the active rows A (G_A d = -s, s >= 0 random, some
+    entries 0 so that those rows stay active) from a random smooth field d0 = K⁻¹ r (r a
+    Gaussian load, so that the first-order change of J is not swamped by stiff grid-scale
+    modes), corrected in the K-metric: d = d0 - K⁻¹G_Aᵀ (G_A K⁻¹ G_Aᵀ)⁻¹ (G_A d0 + s). The step t
+    (1, 0.1, 0.01, 1e-3 in turn) is capped at half the distance to the first inactive row.
+    Returns the list of (point, t) and the active mask."""
+    from scipy.sparse.linalg import splu
+
+    r = G @ u
+    act = r > -1e-12 * np.abs(u).max()
+    Ga = G[act]
+    lu = splu(sp.csc_matrix(K))
+    KiGa = lu.solve(Ga.T.toarray())                           # K⁻¹ G_Aᵀ
+    S = Ga @ KiGa                                             # G_A K⁻¹ G_Aᵀ (SPD: full rank)
+    Gi, ri = G[~act], r[~act]
+    pts = []
+    for k in range(n):
+        d0 = lu.solve(rng.standard_normal(u.size))
+        g0 = Ga @ d0
+        s = rng.random(Ga.shape[0]) * rng.choice([0.0, 1.0], Ga.shape[0]) \
+            * np.abs(g0).max()
+        d = d0 - KiGa @ np.linalg.solve(S, g0 + s)            # G_A d = -s <= 0
+        d *= scale / np.abs(d).max()
+        gi = Gi @ d
+        t_max = np.min(-ri[gi > 0] / gi[gi > 0]) if np.any(gi > 0) else np.inf
+        pts.append((u + min(0.5 * t_max, 10.0 ** -(k % 4)) * d, min(0.5 * t_max, 1.0)))
+    return pts, act
+
+
 def test_constrained_energy_not_below_bonded_and_minimal(fig4_coarse):
-    """J(u) ≥ J(u_bonded), and no feasible perturbation lowers J (random feasible directions)."""
+    """J(u) >= J(u_bonded), and no feasible perturbation lowers J: 64 random points of the
+    feasible set near u, drawn from the feasible cone at the active constraints (a random
+    perturbation of u is almost never feasible: the active rows hold with equality)."""
     case, sys_, res = fig4_coarse
     K, f, G = sys_.K, sys_.f, sys_.G
     J = lambda v: 0.5 * v @ (K @ v) - f @ v
     u = res.u.reshape(-1)[sys_.free]
     ub = res.u_bonded.reshape(-1)[sys_.free]
     assert J(u) >= J(ub)
-    rng = np.random.default_rng(1)
-    for _ in range(20):
-        d = rng.standard_normal(u.size) * np.abs(u).max() * 1e-2
-        for t in (1.0, 0.1, 0.01):
-            v = u + t * d
-            if (G @ v).max() <= 0:
-                assert J(v) >= J(u) - 1e-14 * abs(J(u))
+    scale = 1e-2 * np.abs(u).max()
+    tol_feas = 1e-12 * np.abs(u).max()
+    pts, act = feasible_cone_perturbations(u, K, G, np.random.default_rng(1), 64, scale)
+    assert act.sum() > 0
+    feasible = [v for v, t in pts if (G @ v).max() <= tol_feas and t > 0]
+    assert len(feasible) >= 50, len(feasible)
+    lowered = sum(J(v) < J(u) - 1e-14 * abs(J(u)) for v in feasible)
+    assert lowered == 0, f"{lowered} of {len(feasible)} feasible points lower J"
+    # ... and the check has teeth: the same construction around feasible points that are not
+    # the minimiser (the solution scaled by 0.9 and 1.1: same active set) finds lower energies
+    for c in (0.9, 1.1):
+        v0 = c * u
+        pts0, _ = feasible_cone_perturbations(v0, K, G, np.random.default_rng(1), 64, scale)
+        ok0 = [v for v, t in pts0 if (G @ v).max() <= tol_feas and t > 0]
+        assert len(ok0) >= 50
+        assert sum(J(v) < J(v0) for v in ok0) >= 1            # measured: 7 and 8 of 64
 
 
 def test_large_friction_gives_the_bonded_solution():
