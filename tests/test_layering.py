@@ -55,6 +55,7 @@ GROUP_OF_MODULE = {
     "shell_model": "models", "two_body": "models", "resources": "models",
     "compare": "compare",
     "config": "config", "results": "results", "io": "io",
+    "provenance": "results", "atomic": "io", "json_io": "io", "netcdf_io": "io", "vtk_io": "io",
     "sweep": "apps", "plot": "apps", "paper": "apps",
     "api": "api",
     "cli": "cli",

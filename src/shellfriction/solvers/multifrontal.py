@@ -309,7 +309,9 @@ class StructuredCholesky:
             F11[rows[inE] - p0, cols[inE]] = v[inE]
             F21[np.searchsorted(B, rows[~inE]), cols[~inE]] = v[~inE]
             for ch in f.children:
-                U = pending.pop(ch)
+                U = pending.pop(ch, None)
+                if U is None:                       # the child had no boundary
+                    continue
                 Bc = tree.fronts[ch].boundary
                 k1 = int(np.searchsorted(Bc, p1))
                 l1 = Bc[:k1] - p0
