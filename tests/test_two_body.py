@@ -395,6 +395,126 @@ def test_condensed_newton_matches_the_sparse_newton(kw):
     assert a.solver.iterations == b.solver.iterations
 
 
+# ------------------------------------------------------------------ 8. random valid cases
+#: the turning angle of the tangent along the semi-profile x² ∈ (-π/2, π/2) (any semi-ellipse)
+TURNING_ANGLE = np.pi
+#: the least fraction of the random sample that must converge (measured: see the test)
+MIN_CONVERGED_FRACTION = 0.8
+
+
+def capstan_bound(nu_F) -> float:
+    """The capstan (Euler–Eytelwein) ratio exp(ν_F θ) over the turning angle θ = π: a body that
+    can slide rigidly along the profile (a circle) cannot hold τ_max/τ₀ above it."""
+    return float(np.exp(nu_F * TURNING_ANGLE))
+
+
+def expected_failure(case, exc) -> bool:
+    """A failure is physically expected when the solver's diagnosis says that the friction
+    capacity is exceeded, or when τ_max/τ₀ exceeds the capstan bound."""
+    return (isinstance(exc, ConvergenceError)
+            and ("friction capacity is probably exceeded" in str(exc)
+                 or case.tau_max / case.tau_0 > capstan_bound(case.nu_F)))
+
+
+def random_cases(seed=2024, n=30):
+    """n random valid cases (fixed seed) of the ranges of the former property test; ν_F
+    log-uniform in [0.1, 10] to reach the low-friction end, and one case in three a circle
+    (b = a = 2), the profile on which the body can slide rigidly."""
+    from shellfriction import Case
+
+    rng = np.random.default_rng(seed)
+    out = []
+    for k in range(n):
+        b = 2.0 if k % 3 == 0 else float(rng.uniform(1.6, 3.6))
+        out.append(Case(N2=21, N3=7, N3_body=5, b=b,
+                        nu_F=float(np.exp(rng.uniform(np.log(0.1), np.log(10.0)))),
+                        tau_max=float(rng.uniform(1.0, 2.0)), h=float(rng.uniform(1 / 32, 1 / 4)),
+                        E=float(rng.uniform(1000.0, 64000.0)), nu=float(rng.uniform(0.0, 0.475))))
+    # the low-friction corner of the circle, where the capstan bound is exceeded
+    out += [Case(N2=21, N3=7, N3_body=5, nu_F=nu_F, tau_max=2.0) for nu_F in (0.1, 0.15)]
+    return out
+
+
+def check_returned_fields(case, res):
+    """The returned fields solve the discrete problem, recomputed here from the Result (not
+    from the solver's report): with the friction force q_k that the foundation's tangential
+    rows imply, every other equation holds (scaled residual < 1e-8; measured <= 1.5e-10 on the
+    random sample; the foundation field halved gives O(1)), q obeys the Coulomb bound
+    |q_k| <= ν_F λ⁺_k φ_k, sliding nodes sit on it and oppose their slip. (The stick law
+    q = -ν_F λ φ s/ε is not rechecked: at ε = 1e-10 m its stiffness turns the rounding of the
+    slip of two recovered fields into relative force errors up to 2e-5 in the condensed path.)"""
+    S = tb.assemble(case)
+    x = np.concatenate([res.u.reshape(-1)[S.free], res.body["v"].reshape(-1),
+                        res.contact["multiplier"]])
+    R = S.A @ x - S.F                                   # all forces but friction
+    q = -R[S.iu2]
+    R[S.iu2] += q
+    R[S.iv2] -= q
+    assert S.scaled_norm(R) < 1e-8
+    lam, s = x[S.il], res.contact["gap"]
+    cap = S.nu_F * np.maximum(lam, 0.0) * S.phi
+    scale = cap.max()
+    assert np.all(np.abs(q) <= cap + 1e-10 * scale)
+    sl = res.contact["state"] == 1
+    np.testing.assert_allclose(np.abs(q[sl]), cap[sl], rtol=0, atol=1e-8 * scale)
+    assert np.all(q[sl] * np.sign(s[sl]) <= 1e-10 * scale)      # (nodes in tension: q = 0)
+
+
+@pytest.fixture(scope="module")
+def random_outcomes():
+    """(case, Result or the exception raised) for every random case."""
+    out = []
+    for c in random_cases():
+        try:
+            out.append((c, tb.solve(c)))
+        except Exception as exc:                    # classified by the test
+            out.append((c, exc))
+    return out
+
+
+def test_random_valid_cases_converge_or_fail_as_expected(random_outcomes):
+    """At least MIN_CONVERGED_FRACTION of the sample converges (finite fields, v³ = u³, the
+    discrete equations satisfied by the returned fields; measured: 30 of 32); every failure is
+    a ConvergenceError with its partial result and is physically expected (friction capacity
+    exceeded / above the capstan bound): never another exception, an unexplained failure or a
+    silent bad answer."""
+    converged = [(c, r) for c, r in random_outcomes if not isinstance(r, BaseException)]
+    failed = [(c, r) for c, r in random_outcomes if isinstance(r, BaseException)]
+    assert len(converged) >= MIN_CONVERGED_FRACTION * len(random_outcomes), \
+        [f"{c.nu_F:.3g} {c.tau_max:.3g} {c.b:.3g}: {str(r)[:120]}" for c, r in failed]
+    for c, res in converged:
+        assert res.solver.status == "converged"
+        assert np.all(np.isfinite(res.u)) and np.all(np.isfinite(res.body["v"]))
+        np.testing.assert_allclose(res.contact["v3"], res.contact["u3"], atol=1e-12)
+        assert res.solver.residual_history[-1] < 1e-10
+        check_returned_fields(c, res)
+    unexpected = [(c.nu_F, c.tau_max, c.b, repr(r)[:200]) for c, r in failed
+                  if not expected_failure(c, r)]
+    assert not unexpected, unexpected
+    for c, exc in failed:
+        assert exc.result is not None and exc.result.solver.status == "failed"
+    # the sample's low-friction circles lie above the capstan bound and fail (the body slides)
+    assert len(failed) >= 1
+
+
+def test_capstan_classification():
+    """The classifier of the random test: above the capstan bound or diagnosed as exceeded
+    friction capacity is expected, anything else (e.g. a solver that always raises) is not."""
+    from shellfriction import Case
+
+    low = Case(N2=21, N3=7, N3_body=5, nu_F=0.1, tau_max=2.0)       # 2 > e^{0.1π} ≈ 1.37
+    high = Case(N2=21, N3=7, N3_body=5, nu_F=1.0, tau_max=2.0)      # 2 < e^{π}
+    assert capstan_bound(0.1) == pytest.approx(1.3691, abs=1e-4)
+    assert expected_failure(low, ConvergenceError("stalled"))
+    assert not expected_failure(high, ConvergenceError("stalled"))
+    assert expected_failure(high, ConvergenceError(
+        "... the friction capacity is probably exceeded (no static equilibrium) ..."))
+    assert not expected_failure(low, np.linalg.LinAlgError("singular matrix"))
+    with pytest.raises(ConvergenceError) as ei:
+        tb.solve(low)
+    assert "friction capacity is probably exceeded" in str(ei.value)
+
+
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
@@ -403,8 +523,10 @@ from hypothesis import strategies as st  # noqa: E402
 @given(nu_F=st.floats(0.1, 10.0), ratio=st.floats(1.0, 2.0), h=st.floats(1 / 32, 1 / 4),
        E=st.floats(1000.0, 64000.0), nu=st.floats(0.0, 0.475), b=st.floats(1.6, 3.6))
 def test_random_valid_cases_converge_or_fail_cleanly(nu_F, ratio, h, E, nu, b):
-    """Any valid case either converges (finite fields, equal and opposite interface forces,
-    v³ = u³) or raises ConvergenceError — never another exception or a silent bad answer."""
+    """Property test: any valid case either converges (finite fields, v³ = u³, the returned
+    fields satisfy the discrete equations) or raises a
+    ConvergenceError that is physically expected (see :func:`expected_failure`). The converged
+    fraction is asserted on the deterministic sample above."""
     from shellfriction import Case
 
     c = Case(N2=21, N3=7, N3_body=5, nu_F=nu_F, tau_max=ratio, h=h, E=E, nu=nu, b=b)
@@ -412,8 +534,10 @@ def test_random_valid_cases_converge_or_fail_cleanly(nu_F, ratio, h, E, nu, b):
         res = tb.solve(c)
     except ConvergenceError as exc:
         assert exc.result is not None and exc.result.solver.status == "failed"
+        assert expected_failure(c, exc), str(exc)
         return
     assert res.solver.status == "converged"
     assert np.all(np.isfinite(res.u)) and np.all(np.isfinite(res.body["v"]))
     np.testing.assert_allclose(res.contact["v3"], res.contact["u3"], atol=1e-12)
     assert res.solver.residual_history[-1] < 1e-10
+    check_returned_fields(c, res)
