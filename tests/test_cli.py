@@ -113,21 +113,33 @@ def test_solve_json_contract(capsys):
     assert s["limiting_equilibrium"]                         # the paper's case slides somewhere
 
 
-def test_solve_without_json_logs_one_summary_line(capsys):
+def test_solve_without_json_prints_the_summary_on_stdout(capsys):
+    """The summary is the command's result: stdout, with the numbers of --json rounded;
+    -q silences stderr only."""
+    rc, out, err = run(capsys, "solve", *TINY, "--json")
+    s = strict_json(out)
     rc, out, err = run(capsys, "solve", *TINY)
-    assert rc == 0 and out == ""
-    assert len(err.splitlines()) == 1 and err.startswith("shell: max|u2| = ")
-    rc, out, err = run(capsys, "solve", *TINY, "-q")
-    assert (rc, out, err) == (0, "", "")
+    assert rc == 0 and err == ""
+    lines = out.splitlines()
+    assert lines[0] == "Model A (shell) on N2 x N3 = 21 x 7"
+    assert lines[1] == (f"  max |u2| = {s['max_abs_u2']['value']:.4e} rad at x2 = "
+                        f"{s['max_abs_u2']['x2']:+.3f} rad")
+    assert lines[2] == (f"  min u3   = {s['min_u3']['value']:.4e} m at x2 = "
+                        f"{s['min_u3']['x2']:+.3f} rad")
+    intervals = " and ".join(f"[{a:+.3f}, {b:+.3f}]" for a, b in s["limiting_equilibrium"])
+    assert s["limiting_equilibrium"] and lines[3] == f"  limiting equilibrium on {intervals} rad"
+    assert lines[4].startswith("  solver: converged in ") and len(lines) == 5
+    rc, out_q, err = run(capsys, "solve", *TINY, "-q")
+    assert (rc, err) == (0, "") and out_q.splitlines()[:4] == lines[:4]
 
 
-def test_logging_follows_the_current_stderr():
+def test_logging_follows_the_current_stderr(tmp_path):
     """Repeated in-process runs write to the stderr of *that* run (not a stale stream)."""
-    for _ in range(2):
+    for i in range(2):
         buf = io.StringIO()
         with contextlib.redirect_stderr(buf), contextlib.redirect_stdout(io.StringIO()):
-            assert main(["solve", *TINY]) == 0
-        assert buf.getvalue().startswith("shell: max|u2| = ")
+            assert main(["solve", *TINY, "--out", str(tmp_path / str(i))]) == 0
+        assert buf.getvalue().startswith("wrote ")
 
 
 def test_toml_config_and_overrides_later_wins(tmp_path, capsys):
@@ -535,3 +547,29 @@ def test_installed_entry_point_subprocess(tmp_path):
 
 def test_the_commands():
     assert set(cli.COMMANDS) == {"solve", "compare", "sweep", "plot", "paper"}
+
+
+HOSTILE_FORMULAS = [
+    "(lambda s: [c for c in s.__class__.__mro__[-1].__subclasses__() if c.__name__=="
+    "'_wrap_close'][0].__init__.__globals__['system']('id > f'))(x)*0+2*sin(x)",
+    "__import__('os').system('touch f')", "[].__class__", "x.__class__", "f'{x}'",
+    "9**9**9**9 + 2*sin(x)", "10**400", "x**1e6", "1e400", "(" * 50_000, "x" + "+x" * 3000,
+    "sqrt(-1 - x*x)", "log(-1)", "(-2)**0.5", "1/(x - x)", "2**x",
+]
+
+
+@pytest.mark.parametrize("payload", HOSTILE_FORMULAS, ids=lambda t: repr(t[:24]))
+@pytest.mark.parametrize("key", ["profile_y", "profile_z"])
+def test_hostile_formulas_exit_2_with_one_line_and_run_nothing(capsys, payload, key, tmp_path,
+                                                               monkeypatch):
+    import time
+
+    monkeypatch.chdir(tmp_path)
+    other = "profile_z=2*cos(x)" if key == "profile_y" else "profile_y=2*sin(x)"
+    t0 = time.perf_counter()
+    rc, out, err = run(capsys, "solve", "--set", "profile=formula", "--set", f"{key}={payload}",
+                       "--set", other, "--set", "N2=21", "--set", "N3=5")
+    assert time.perf_counter() - t0 < 1.0
+    assert rc == 2
+    assert_one_error_line(rc, out, err, key=key)
+    assert list(tmp_path.iterdir()) == []

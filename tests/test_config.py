@@ -425,3 +425,44 @@ def test_formula_evaluation_errors_name_the_formula_key(expr):
     with pytest.raises(ParameterError) as ei:
         Case(profile="formula", profile_y=expr, profile_z="2*cos(x)")
     assert ei.value.name == "profile_y" and expr in str(ei.value)
+
+
+HOSTILE_FORMULAS = [
+    "(lambda s: [c for c in s.__class__.__mro__[-1].__subclasses__() if c.__name__=="
+    "'_wrap_close'][0].__init__.__globals__['system']('id > f'))(x)*0+2*sin(x)",
+    "__import__('os').system('touch f')", "open('f', 'w').write('1')", "x.__class__",
+    "9**9**9**9 + 2*sin(x)", "10**400", "x**1e6", "1e400*x", "(" * 3000 + "x", "sqrt(-1 - x*x)",
+]
+
+
+@pytest.mark.parametrize("payload", HOSTILE_FORMULAS)
+def test_hostile_formulas_in_toml_are_refused_and_never_run(payload, tmp_path, monkeypatch):
+    """A formula from a TOML file goes through the safe parser: one ParameterError naming the
+    key, at once, and nothing is executed (no file appears in the working directory)."""
+    import json
+    import time
+
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    for key, where in (("profile_y", "y"), ("profile_z", "z")):
+        p = tmp_path / f"{key}.toml"
+        other = "z = '2*cos(x)'" if where == "y" else "y = '2*sin(x)'"
+        p.write_text(f"[profile]\nkind = 'formula'\n{where} = {json.dumps(payload)}\n{other}\n")
+        t0 = time.perf_counter()
+        with pytest.raises(ParameterError) as ei:
+            load_toml(p)
+        assert time.perf_counter() - t0 < 1.0
+        assert ei.value.name == key
+        assert list(work.iterdir()) == []
+
+
+def test_formula_profiles_use_exact_derivatives():
+    """The formula profile of the ellipse gives the ellipse's chart to rounding (no finite
+    differences any more)."""
+    c = Case(profile="formula", profile_y="2*sin(x)", profile_z="3*cos(x)", b=3.0)
+    x2 = np.linspace(-np.pi / 2, np.pi / 2, 101)
+    got = c.chart().curve(x2)
+    want = Case(b=3.0).chart().curve(x2)
+    for k in ("phi", "dphi", "kappa", "dkphi"):
+        np.testing.assert_allclose(got[k], want[k], rtol=0, atol=1e-14, err_msg=k)

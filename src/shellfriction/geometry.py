@@ -30,6 +30,7 @@ from typing import Callable
 import numpy as np
 
 from .errors import GeometryError, ParameterError, check_positive
+from .expr import Expr, parse
 
 HALF_PI = 0.5 * np.pi
 
@@ -81,69 +82,31 @@ class FormulaProfile(Profile):
     """A profile given by two formulas in ``x`` (the angle x², rad), e.g.
     ``FormulaProfile("2*sin(x)", "2*cos(x) + 0.1*cos(x)**3")``.
 
-    The formulas are evaluated with numpy's elementary functions only (no builtins). Derivatives
-    are central differences of high order (8th order, steps chosen per derivative), accurate to
-    about 1e-9 relative for the third derivative.
+    The formulas are parsed by :func:`shellfriction.expr.parse` (a small arithmetic grammar with a
+    whitelist of functions; nothing is executed) and the derivatives σ', σ'', σ''' are exact
+    (symbolic, :meth:`shellfriction.expr.Expr.diff`). Raises ParameterError named "profile.y" or
+    "profile.z" for a formula outside the grammar, or one that (or whose first three derivatives)
+    is not finite and real at the probe points of [-π/2, π/2] or wherever it is evaluated.
     """
 
     name = "formula"
-    _NS = {k: getattr(np, k) for k in ("sin", "cos", "tan", "exp", "log", "sqrt", "sinh",
-                                         "cosh", "tanh", "arctan", "abs")}
-    _NS["pi"] = np.pi
 
     def __init__(self, y: str, z: str):
         self.y_expr, self.z_expr = str(y), str(z)
-        self._f = [self._compile("y", self.y_expr), self._compile("z", self.z_expr)]
-        probe = self._eval(np.linspace(-HALF_PI, HALF_PI, 7))
-        for key, expr, row in (("y", self.y_expr, probe[0]), ("z", self.z_expr, probe[1])):
-            if not np.all(np.isfinite(row)):
-                raise ParameterError(f"profile.{key}", expr, "a formula finite on [-pi/2, pi/2]")
-
-    def _compile(self, key, expr):
-        try:
-            code = compile(expr, f"<profile {key}>", "eval")
-        except SyntaxError as exc:
-            raise ParameterError(f"profile.{key}", expr, "a formula in x using numpy functions",
-                                 str(exc.msg)) from None
-        for name in code.co_names:
-            if name not in self._NS and name != "x":
-                raise ParameterError(f"profile.{key}", expr, "a formula in x using "
-                                     + ", ".join(sorted(self._NS)), f"unknown name {name!r}")
-        return code
-
-    def _eval(self, x):
-        x = np.asarray(x, float)
-        out = []
-        for key, expr, code in (("y", self.y_expr, self._f[0]), ("z", self.z_expr, self._f[1])):
-            try:
-                with np.errstate(all="ignore"):
-                    val = eval(code, {"__builtins__": {}}, {**self._NS, "x": x})  # noqa: S307
-                val = np.broadcast_to(np.asarray(val, float), x.shape)
-            except Exception as exc:  # noqa: BLE001 - report any evaluation failure
-                raise ParameterError(f"profile.{key}", expr,
-                                     "a formula in x evaluable on [-pi/2, pi/2]",
-                                     f"{type(exc).__name__}: {exc}") from None
-            out.append(val)
-        return np.array(out)
-
-    # 8th-order central-difference weights for derivatives 1, 2, 3 (offsets -4..4)
-    _W = {
-        1: (np.array([1 / 280, -4 / 105, 1 / 5, -4 / 5, 0, 4 / 5, -1 / 5, 4 / 105, -1 / 280]), 2e-3),
-        2: (np.array([-1 / 560, 8 / 315, -1 / 5, 8 / 5, -205 / 72, 8 / 5, -1 / 5, 8 / 315,
-                      -1 / 560]), 1e-2),
-        3: (np.array([-7 / 240, 3 / 10, -169 / 120, 61 / 30, 0, -61 / 30, 169 / 120, -3 / 10,
-                      7 / 240]), 3e-2),
-    }
+        #: for y and for z: the formula and its first three derivatives (expr.Expr)
+        self.formulas = tuple(_with_derivatives(parse(text, ("x",), name=f"profile.{key}"))
+                              for key, text in (("y", self.y_expr), ("z", self.z_expr)))
+        self.derivatives(np.linspace(-HALF_PI, HALF_PI, 7))
 
     def derivatives(self, x2):
         x2 = np.asarray(x2, float)
-        out = [self._eval(x2)]
-        offs = np.arange(-4, 5)
-        for k in (1, 2, 3):
-            w, step = self._W[k]
-            acc = sum(wi * self._eval(x2 + o * step) for wi, o in zip(w, offs) if wi != 0)
-            out.append(acc / step**k)
-        return tuple(out)
+        return tuple(np.array([self.formulas[0][k](x=x2), self.formulas[1][k](x=x2)])
+                     for k in range(4))
+
+
+def _with_derivatives(f: Expr) -> tuple:
+    """(f, df/dx, d2f/dx2, d3f/dx3) of a formula in x."""
+    return (f, f.diff("x"), f.diff("x", "x"), f.diff("x", "x", "x"))
 
 
 class SplineProfile(Profile):
