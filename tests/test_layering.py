@@ -56,6 +56,7 @@ GROUP_OF_MODULE = {
     "compare": "compare",
     "config": "config", "results": "results", "io": "io",
     "provenance": "results", "atomic": "io", "json_io": "io", "netcdf_io": "io", "vtk_io": "io",
+    "cf_metadata": "io",
     "sweep": "apps", "plot": "apps", "paper": "apps",
     "api": "api",
     "cli": "cli",

@@ -56,6 +56,10 @@ class Result:
     body : for Model B, dict with x3 (N3b,), v (2, N2, N3b), X (2, N2, N3b), U_cart
     solver : SolverInfo
     extra : free-form diagnostics (JSON-able)
+    provenance : where the result comes from (JSON-able; see :mod:`shellfriction.provenance`):
+        empty unless the model recorded it; the files written by :mod:`shellfriction.io`
+        always carry it (filled in at write time), and :func:`shellfriction.io.read_netcdf`
+        restores it
     """
 
     model: str
@@ -70,6 +74,7 @@ class Result:
     u_bonded: np.ndarray | None = None
     body: dict | None = None
     extra: dict = field(default_factory=dict)
+    provenance: dict = field(default_factory=dict)
 
     def __repr__(self) -> str:
         s = self.summary()
