@@ -189,8 +189,12 @@ def test_out_writes_netcdf_vts_json(tmp_path, capsys):
     outdir = tmp_path / "new" / "dir"                  # created if needed
     rc, out, err = run(capsys, "solve", *TINY, "--out", outdir, "--json")
     assert rc == 0, err
-    assert sorted(p.name for p in outdir.iterdir()) == ["shell.json", "shell.nc", "shell.vts"]
-    assert json.loads((outdir / "shell.json").read_text()) == strict_json(out)
+    names = sorted(p.name for p in outdir.iterdir())
+    assert {"shell.json", "shell.nc", "shell.vts"} <= set(names)
+    assert all(n.startswith("shell") for n in names), names       # no temporary leftovers
+    written = json.loads((outdir / "shell.json").read_text())
+    written.pop("provenance", None)                   # the file also says how it was made
+    assert written == strict_json(out)
     assert (outdir / "shell.nc").read_bytes()[:8] == b"\x89HDF\r\n\x1a\n"   # netCDF-4
     assert (outdir / "shell.vts").read_text(errors="replace").startswith("<?xml")
     assert "wrote" in err                              # logged at INFO (not -q)
@@ -211,13 +215,16 @@ def test_failed_write_leaves_no_partial_file(tmp_path, capsys, monkeypatch):
     file behind, and the CLI reports it in one line."""
     xr = pytest.importorskip("xarray")
 
-    def half_written(self, path, *args, **kw):
-        Path(path).write_bytes(b"\x89HDF\r\n\x1a\n half a file")
+    def half_written(self, path=None, *args, **kw):
+        if hasattr(path, "write"):                   # a writer that goes through a buffer
+            path.write(b"\x89HDF\r\n\x1a\n half a file")
+        else:
+            Path(path).write_bytes(b"\x89HDF\r\n\x1a\n half a file")
         raise OSError(28, "No space left on device")
     monkeypatch.setattr(xr.Dataset, "to_netcdf", half_written)
     rc, out, err = run(capsys, "solve", *TINY, "--out", tmp_path, "--json")
-    assert rc == 1
-    line = assert_one_error_line(rc, out, err, prefix="shellfriction: ")
+    assert rc == 2                                   # an output error, not a bug (was 1)
+    line = assert_one_error_line(rc, out, err, prefix="shellfriction: error: ")
     assert "No space left on device" in line
     assert list(tmp_path.iterdir()) == []
 
@@ -424,14 +431,23 @@ def test_two_body_solve_json(capsys, two_body):
 def test_two_body_out_and_compare(tmp_path, capsys, two_body):
     rc, out, err = run(capsys, "solve", "--model", "two-body", *TINY, "--set", "N3_body=5",
                        "--out", tmp_path, "-q")
-    assert (rc, out, err) == (0, "", "")
-    assert sorted(p.name for p in tmp_path.iterdir()) == [
-        "two-body.json", "two-body.nc", "two-body.vts", "two-body_body.vts"]
+    assert (rc, err) == (0, "")                       # -q: the summary alone, on stdout
+    assert out.startswith("Model B (two-body) on N2 x N3 = 21 x 7\n")
+    assert "  slip on " in out and "limiting" not in out     # Model B's words: stick / slip
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert {"two-body.json", "two-body.nc", "two-body.vts", "two-body_body.vts"} <= set(names)
+    assert all(n.startswith("two-body") for n in names), names
     rc, out, err = run(capsys, "compare", *TINY, "--set", "N3_body=5", "--json")
     assert rc == 0, err
-    rel = strict_json(out)["relative_error"]
+    s = strict_json(out)
+    rel, mx = s["relative_error"], s["max_norm_error"]
     assert set(rel) >= {"u2", "u3"}
     assert all(math.isfinite(v) and 0 <= v < 1 for v in (rel["u2"], rel["u3"]))
+    rc, text, err = run(capsys, "compare", *TINY, "--set", "N3_body=5")
+    assert (rc, err) == (0, "")
+    assert text.splitlines() == [
+        f"relative error (the paper's, section 3.2): u2 {rel['u2']:.4g}, u3 {rel['u3']:.4g}",
+        f"max-norm relative error: u2 {mx['u2']:.4g}, u3 {mx['u3']:.4g}"]
 
 
 # =================================================================================== sweep
@@ -439,7 +455,8 @@ def test_sweep_writes_cases_manifest_table_and_plots(tmp_path, capsys):
     out_dir = tmp_path / "sw"
     rc, out, err = run(capsys, "sweep", "--param", "nu_F", "--values", "0.5,2", "--task",
                        "shell", *TINY, "--out", out_dir, "--workers", "1", "-q")
-    assert (rc, out, err) == (0, "", "")
+    assert (rc, err) == (0, "")
+    assert out == f"sweep nu_F: 2 of 2 cases ok (0 resumed); table in {out_dir / 'table.csv'}\n"
     cases = sorted(out_dir.glob("case_*.json"))
     assert [p.name for p in cases] == ["case_000_nu_F=0.5.json", "case_001_nu_F=2.json"]
     assert sorted(p.name for p in out_dir.iterdir()) == [

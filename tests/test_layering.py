@@ -58,6 +58,7 @@ GROUP_OF_MODULE = {
     "provenance": "results", "atomic": "io", "json_io": "io", "netcdf_io": "io", "vtk_io": "io",
     "cf_metadata": "io",
     "sweep": "apps", "plot": "apps", "paper": "apps",
+    "dirlock": "apps", "workers": "apps",
     "api": "api",
     "cli": "cli",
 }

@@ -187,13 +187,20 @@ def test_resume_recomputes_only_the_missing_cases(tmp_path, tiny, pool):
     # nothing missing: nothing runs (no executor is even created)
     sw.sweep(tiny, "nu_F", VALUES, task=task, out=out, progress=False)
     assert called(calls) == [0.75, 2.0]
-    # another base case or another task is not resumed; resume=False recomputes everything
-    sw.sweep(tiny.replace(E=9000.0), "nu_F", VALUES[:2], task=task, out=out, workers=1,
-             progress=False)
-    assert called(calls) == sorted([0.75, 2.0] + VALUES[:2])
-    other = sw.sweep(tiny, "nu_F", VALUES[:1], task="shell", out=out, workers=1,
-                     progress=False)
-    assert other.resumed == [] and other.records[0]["task"] == "shell"
+    # another base case, task or parameter is refused (not mixed into this directory), and
+    # nothing in it changes; resume=False recomputes everything
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    for kw, what in ((dict(case=tiny.replace(E=9000.0)), "E = 8000.0 there, 9000.0 here"),
+                     (dict(case=tiny.replace(N2=25)), "N2 = 21 there, 25 here"),
+                     (dict(task="shell"), "task"),
+                     (dict(param="delta_tau"), "parameter 'nu_F' there, 'delta_tau' here")):
+        args = dict(case=tiny, param="nu_F", task=task) | kw
+        with pytest.raises(sw.SweepConflictError, match="holds another sweep") as ei:
+            sw.sweep(args["case"], args["param"], VALUES[:2], task=args["task"], out=out,
+                     workers=1, progress=False)
+        assert what in str(ei.value)
+        assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert called(calls) == [0.75, 2.0]
     for p in calls.iterdir():
         p.unlink()
     sw.sweep(tiny, "nu_F", VALUES[:3], task=task, out=out, workers=1, progress=False,

@@ -1,88 +1,304 @@
 """The command line: ``shellfriction solve | compare | sweep | plot | paper``.
 
-Every user error (a bad parameter, an unreadable file, an invalid geometry) ends with one line
-``shellfriction: error: …`` naming the parameter, its value and its valid range, exit status 2;
-a solver failure exits with status 3 and says what failed. No traceback unless ``--verbose``.
+Exit status, one meaning each:
+
+* 0: success;
+* 2: a user error: a bad parameter value or key, a bad option (argparse's errors included), an
+  unreadable or unsuitable input file, an existing file where a directory is wanted, a sweep
+  directory in use by another sweep or holding another sweep, a case too large for the memory
+  of this machine (unless ``--no-memory-check``);
+* 3: a failure: a solver failed (or reported a status other than "converged"), a sweep in
+  which any case failed (the finished cases are kept; the message says where the errors are)
+  or whose process pool broke;
+* 130 / 128 + signum: interrupted by Ctrl-C / SIGTERM / SIGHUP;
+* 1: anything unexpected (a bug: rerun with ``--verbose`` for the traceback).
+
+Every error is one line on stderr, ``shellfriction: error: ...`` (``solver failed`` for a
+solver), naming the parameter, its value and its valid range, with "did you mean ...?" for a
+misspelt name; no usage block, no traceback unless ``--verbose``. Results go to stdout: the
+summary of ``solve`` / ``compare`` / ``sweep`` (or exactly one JSON object with ``--json``);
+progress and "wrote ..." lines go to stderr (silenced by ``-q``).
+
+``--plot`` needs ``--out DIR`` (the figures are written there); without it the command is
+refused.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import difflib
+import inspect
 import json
 import logging
 import os
+import re
 import sys
+import textwrap
 from pathlib import Path
 
+from . import errors
 from .errors import ParameterError, ShellFrictionError, SolverError
 
 log = logging.getLogger("shellfriction")
 
+DESCRIPTION = (
+    "Frictional contact of a thin body with a curved elastic foundation. Solve one case with "
+    "Model A (a Koiter shell whose friction condition makes the problem an exact convex "
+    "minimisation) or Model B (two elastic bodies with regularised Coulomb friction), compare "
+    "the two models, sweep one parameter over a list of values, plot result files, or "
+    "regenerate the paper's figures and report.")
 
+LOG_PARAMS = ("nu_F", "delta_h", "delta_E")
+
+
+# ======================================================================== argparse, one line
+def _did_you_mean(word, candidates) -> str:
+    """"; did you mean X?" (or "X or Y") for a misspelt ``word``, else ""."""
+    if not isinstance(word, str) or not word:
+        return ""
+    candidates = [str(c) for c in candidates]
+    if word in candidates:
+        return ""
+    same_case = [c for c in candidates if c.casefold() == word.casefold()]
+    matches = same_case[:1] or difflib.get_close_matches(word, candidates, n=2, cutoff=0.6)
+    if not matches:
+        return ""
+    return "; did you mean " + " or ".join(matches) + "?"
+
+
+def _all_options(parser) -> list:
+    """The long options of ``parser`` and of its subcommands."""
+    out = []
+    for a in parser._actions:
+        out += [o for o in a.option_strings if o.startswith("--")]
+        for sub in (getattr(a, "choices", None) or {}).values() \
+                if isinstance(a, argparse._SubParsersAction) else ():
+            out += _all_options(sub)
+    return sorted(set(out))
+
+
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line, ``shellfriction: error: ...``, exit 2 (a
+    misspelt choice or option gets "did you mean ...?")."""
+
+    def error(self, message):
+        m = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)", message)
+        if m:
+            message += _did_you_mean(m.group(1), re.findall(r"'([^']*)'", m.group(2)))
+        m = re.match(r"unrecognized arguments: (\S+)", message)
+        if m and m.group(1).startswith("--"):
+            message += _did_you_mean(m.group(1).split("=")[0], _all_options(self))
+        if "the following arguments are required: command" in message:
+            message += " (one of: solve, compare, sweep, plot, paper; see shellfriction --help)"
+        message = " ".join(str(message).split())
+        self.exit(2, f"shellfriction: error: {message}\n")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"invalid value {text!r}: expected an integer >= 1 "
+                                         "(the number of worker processes)")
+    return n
+
+
+# ============================================================================== --help text
+def _field_comments() -> dict:
+    """key -> description, from the comments of the Case fields (``# unit, description``)."""
+    from . import config
+
+    out = {}
+    try:
+        src = inspect.getsource(config.Case)
+    except (OSError, TypeError):             # pragma: no cover - no source (frozen)
+        return out
+    for line in src.splitlines():
+        m = re.match(r"\s+(\w+): [\w\[\], ]+ = .*?#\s*(.*)$", line)
+        if m:
+            text = m.group(2)
+            start = text.index(")") + 1 if text.startswith("(") and ")" in text else 0
+            head, sep, tail = text[start:].partition(", ")
+            out[m.group(1)] = (tail if sep else text).strip()
+    return out
+
+
+def _range_text(key: str) -> str:
+    from . import config
+
+    if key in config._FLOAT_RANGES:
+        lo, hi, lo_open, hi_open, _ = config._FLOAT_RANGES[key]
+        text = f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+        if key == "b":
+            text += ", and sqrt(a*L) < b < a^2/L"
+        if key == "h":
+            text += ", and max h*H <= condition_1_tol"
+        return text
+    if key in config._INT_RANGES:
+        lo, hi = config._INT_RANGES[key]
+        return f"integers in [{lo}, {hi}]"
+    if key == "profile":
+        return " | ".join(config.PROFILE_KINDS)
+    if key in ("profile_y", "profile_z"):
+        return "a formula in x"
+    if key == "profile_points":
+        return ">= 8 [x2, y, z] triples (JSON)"
+    return ""
+
+
+def keys_help() -> str:
+    """The table of every case key with its unit, default and valid range (for ``--help``)."""
+    from . import config
+
+    notes = _field_comments()
+    rows = [("key", "unit", "default", "valid range", "meaning")]
+    for f in dataclasses.fields(config.Case):
+        unit = config.UNITS.get(f.name) or ("count" if f.name in config.INT_KEYS else "-")
+        if f.name in ("profile_y", "profile_z"):
+            unit = "m"
+        elif f.name == "profile_points":
+            unit = "rad, m, m"
+        default = f.default if f.default is not dataclasses.MISSING else ""
+        default = "''" if default == "" else "()" if default == () else f"{default:g}" \
+            if isinstance(default, float) else str(default)
+        rows.append((f.name, unit, default, _range_text(f.name), notes.get(f.name, "")))
+    widths = [max(len(r[i]) for r in rows) for i in range(4)]
+    lines = ["case keys (--set KEY=VALUE, or in a TOML case file; SI units):"]
+    for r in rows:
+        lines.append("  " + "  ".join(c.ljust(w) for c, w in zip(r[:4], widths)) +
+                     "  " + r[4])
+    deltas = ", ".join(f"{k} = {t}/{ref}" for k, (ref, t) in sorted(config._DELTAS.items()))
+    lines += ["", f"ratio keys (for --set and sweep --param): {deltas}.",
+              "presets (--preset): " + ", ".join(config.PRESETS) + "."]
+    return "\n".join(lines)
+
+
+# ================================================================================ the parser
 def _case_args(p):
+    from .config import PRESETS
+
     p.add_argument("config", nargs="?", help="TOML case file (default: the paper's Fig. 4 case)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a parameter (repeatable), e.g. --set nu_F=0.5 --set N2=401")
-    p.add_argument("--preset", default="paper", help="preset case: paper, fig4, fig5")
+                   help="override a parameter (repeatable), e.g. --set nu_F=0.5 --set N2=401; "
+                   "the keys are listed below")
+    p.add_argument("--preset", default="paper", choices=list(PRESETS),
+                   help="preset case (default: paper)")
+
+
+def _memory_arg(p):
+    p.add_argument("--no-memory-check", action="store_true",
+                   help="go ahead even if the estimated peak memory exceeds what this machine "
+                   "has")
 
 
 def _common(p):
     g = p.add_mutually_exclusive_group()
-    g.add_argument("-q", "--quiet", action="store_true", help="only errors on stderr")
+    g.add_argument("-q", "--quiet", action="store_true",
+                   help="nothing on stderr but errors (results still go to stdout)")
     g.add_argument("-v", "--verbose", action="store_true", help="debug output and tracebacks")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="shellfriction", description=__doc__.splitlines()[0])
     from . import __version__
 
+    epilog = keys_help()
+    kw = dict(formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = Parser(prog="shellfriction", description=textwrap.fill(DESCRIPTION, 92),
+                epilog=epilog, **kw)
     ap.add_argument("--version", action="version", version=f"shellfriction {__version__}")
-    sub = ap.add_subparsers(dest="command", required=True)
+    sub = ap.add_subparsers(dest="command", required=True, metavar="command",
+                            parser_class=Parser)
 
-    p = sub.add_parser("solve", help="solve one case with Model A (shell) or B (two-body)")
+    p = sub.add_parser("solve", help="solve one case with Model A (shell) or B (two-body)",
+                       description="Solve one case and print its summary on stdout.",
+                       epilog=epilog, **kw)
     p.add_argument("--model", default="shell", choices=["shell", "two-body"])
     _case_args(p)
     p.add_argument("--json", action="store_true", help="print the JSON summary on stdout")
-    p.add_argument("--out", type=Path, help="write <model>.nc, .vts, .json (and plots) here")
-    p.add_argument("--plot", action="store_true", help="with --out: also write the plots")
+    p.add_argument("--out", type=Path, metavar="DIR",
+                   help="write <model>.nc, .vts, .json (and the plots) in DIR")
+    p.add_argument("--plot", action="store_true", help="also write the plots (needs --out)")
+    _memory_arg(p)
     _common(p)
 
-    p = sub.add_parser("compare", help="solve both models and print the relative errors")
+    p = sub.add_parser("compare", help="solve both models and print the relative errors",
+                       description="Solve both models and print the paper's relative error "
+                       "between them on stdout.", epilog=epilog, **kw)
     _case_args(p)
-    p.add_argument("--json", action="store_true")
-    p.add_argument("--out", type=Path)
+    p.add_argument("--json", action="store_true", help="print the JSON summary on stdout")
+    p.add_argument("--out", type=Path, metavar="DIR", help="write both results and compare.json")
+    _memory_arg(p)
     _common(p)
 
-    p = sub.add_parser("sweep", help="sweep one parameter (any key or delta_* key)")
-    p.add_argument("--param", required=True)
+    p = sub.add_parser("sweep", help="sweep one parameter (any key or delta_* key)",
+                       description="Run one case per value of one parameter; one JSON file per "
+                       "case, a manifest and table.csv in --out (locked while the sweep runs; a "
+                       "rerun skips the finished cases).", epilog=epilog, **kw)
+    p.add_argument("--param", required=True, help="a case key or a ratio key, e.g. nu_F")
     p.add_argument("--values", required=True, help="comma-separated values, e.g. 0.1,1,10")
     _case_args(p)
     p.add_argument("--task", default="compare", choices=["compare", "shell", "two-body"])
-    p.add_argument("--out", type=Path, required=True)
-    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--out", type=Path, required=True, metavar="DIR")
+    p.add_argument("--workers", type=_positive_int, default=None,
+                   help="worker processes (default: one per core)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://host:port")
     p.add_argument("--no-resume", action="store_true", help="recompute finished cases")
     p.add_argument("--plot", action="store_true", help="also plot the relative-error curves")
+    _memory_arg(p)
     _common(p)
 
     p = sub.add_parser("plot", help="plot a result file (.nc) or a sweep directory")
     p.add_argument("path", type=Path)
-    p.add_argument("--out", type=Path, default=None)
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="where the figures go (default: beside the file / in the directory)")
     _common(p)
 
     p = sub.add_parser("paper", help="regenerate the paper's Figs. 4-11 and a report")
-    p.add_argument("--out", type=Path, default=Path("results"))
+    p.add_argument("--out", type=Path, default=Path("results"), metavar="DIR",
+                   help="output directory (default: results)")
     p.add_argument("--quick", action="store_true", help="a coarse grid (a few minutes)")
-    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--workers", type=_positive_int, default=None)
     p.add_argument("--scheduler", default=None)
+    _memory_arg(p)
     _common(p)
     return ap
 
 
+# ================================================================================== helpers
 def _case(ns):
-    from .config import build_case
+    from .config import build_case, parse_overrides
 
-    return build_case(ns.config, ns.overrides, preset=ns.preset)
+    try:
+        return build_case(ns.config, ns.overrides, preset=ns.preset)
+    except RecursionError:
+        try:
+            parse_overrides(ns.overrides)
+        except RecursionError:
+            raise ParameterError("--set", "...", "KEY=VALUE with a value nested less deeply",
+                                 "nesting beyond Python's recursion limit") from None
+        except ParameterError:
+            pass
+        raise ParameterError("config", str(ns.config), "a TOML file nested less deeply",
+                             "nesting beyond Python's recursion limit") from None
+
+
+def _out_dir(path, name: str = "--out"):
+    """Refuse an existing file where a directory is wanted."""
+    if path is not None and path.exists() and not path.is_dir():
+        raise ParameterError(name, str(path), "a directory", "it is an existing file")
+    return path
+
+
+def _memory(fn, ns) -> dict:
+    """``{"check_memory": False}`` with ``--no-memory-check`` when ``fn`` takes it."""
+    if not getattr(ns, "no_memory_check", False):
+        return {}
+    from .workers import accepts
+
+    return {"check_memory": False} if accepts(fn, "check_memory") else {}
 
 
 def _values(text: str) -> list[float]:
@@ -101,16 +317,46 @@ def _values(text: str) -> list[float]:
 
 
 def _emit(obj):
-    from .io import _dumps
+    """Exactly one JSON object on stdout (NaN / infinity as null: standard JSON)."""
+    from .io import _to_jsonable
 
-    sys.stdout.write(_dumps(obj) + "\n")
+    sys.stdout.write(json.dumps(_to_jsonable(obj, strict=True), allow_nan=False) + "\n")
 
 
+def _intervals(ivs) -> str:
+    return " and ".join(f"[{a:+.3f}, {b:+.3f}]" for a, b in ivs) + " rad" if ivs else "nowhere"
+
+
+def summary_text(s: dict) -> str:
+    """The human-readable summary of one result (``solve`` without ``--json``)."""
+    model = s["model"]
+    name = "Model A (shell)" if model == "shell" else "Model B (two-body)"
+    sliding = "limiting equilibrium" if model == "shell" else "slip"
+    sv = s["solver"]
+    return "\n".join([
+        f"{name} on N2 x N3 = {s['grid']['N2']} x {s['grid']['N3']}",
+        f"  max |u2| = {s['max_abs_u2']['value']:.4e} rad at x2 = "
+        f"{s['max_abs_u2']['x2']:+.3f} rad",
+        f"  min u3   = {s['min_u3']['value']:.4e} m at x2 = {s['min_u3']['x2']:+.3f} rad",
+        f"  {sliding} on {_intervals(s['limiting_equilibrium'])}",
+        f"  solver: {sv['status']} in {sv['iterations']} iterations, {sv['seconds']:.2f} s",
+    ])
+
+
+def _check_status(s: dict, what: str = "") -> None:
+    status = s["solver"]["status"]
+    if status != "converged":
+        raise SolverError(f"{what or s['model']}: the solver ended with status {status!r}, "
+                          "not 'converged'")
+
+
+# ================================================================================= commands
 def cmd_solve(ns):
-    from .api import solve
+    from . import api
 
     case = _case(ns)
-    res = solve(case, model=ns.model)
+    _out_dir(ns.out)
+    res = api.solve(case, model=ns.model, **_memory(api.solve, ns))
     if ns.out:
         from .io import write_result
 
@@ -124,17 +370,16 @@ def cmd_solve(ns):
     if ns.json:
         _emit(s)
     else:
-        log.warning("%s: max|u2| = %.4e rad at x2 = %.4f; min u3 = %.4e m at x2 = %.4f; "
-                    "limiting equilibrium on %s; %s in %d iterations, %.2f s", s["model"],
-                    s["max_abs_u2"]["value"], s["max_abs_u2"]["x2"], s["min_u3"]["value"],
-                    s["min_u3"]["x2"], s["limiting_equilibrium"], s["solver"]["status"],
-                    s["solver"]["iterations"], s["solver"]["seconds"])
+        print(summary_text(s))
+    _check_status(s)
 
 
 def cmd_compare(ns):
-    from .api import compare
+    from . import api
 
-    c = compare(_case(ns))
+    case = _case(ns)
+    _out_dir(ns.out)
+    c = api.compare(case, **_memory(api.compare, ns))
     s = c.summary()
     if ns.out:
         from .io import write_json, write_result
@@ -142,46 +387,75 @@ def cmd_compare(ns):
         write_result(c.shell, ns.out)
         write_result(c.two_body, ns.out)
         write_json(Path(ns.out) / "compare.json", s)
+        log.info("wrote %s", ns.out)
     if ns.json:
         _emit(s)
     else:
-        log.warning("relative error: u2 %.4g, u3 %.4g (max norm: u2 %.4g, u3 %.4g)",
-                    s["relative_error"]["u2"], s["relative_error"]["u3"],
-                    s["max_norm_error"]["u2"], s["max_norm_error"]["u3"])
+        r, m = s["relative_error"], s["max_norm_error"]
+        print(f"relative error (the paper's, section 3.2): u2 {r['u2']:.4g}, u3 {r['u3']:.4g}\n"
+              f"max-norm relative error: u2 {m['u2']:.4g}, u3 {m['u3']:.4g}")
+    _check_status(s["shell"], "Model A")
+    _check_status(s["two_body"], "Model B")
+
+
+class CasesFailed(ShellFrictionError):
+    """Some cases of a sweep failed (``code``: 2 if all of them are refused values, else 3)."""
+
+    def __init__(self, message: str, code: int):
+        super().__init__(message)
+        self.code = code
 
 
 def cmd_sweep(ns):
-    from .sweep import sweep
+    from . import api
 
     case = _case(ns)
-    res = sweep(case, ns.param, _values(ns.values), task=ns.task, out=ns.out,
-                workers=ns.workers, scheduler=ns.scheduler, resume=not ns.no_resume,
-                progress=not ns.quiet)
-    res.to_csv(Path(ns.out) / "table.csv")
-    if ns.plot:
-        from .plot import plot_sweep
-
-        plot_sweep(res.table(), Path(ns.out) / f"sweep_{ns.param}", ns.param,
-                   log=ns.param in ("nu_F", "delta_h", "delta_E"))
+    values = _values(ns.values)
+    _out_dir(ns.out)
+    res = api.sweep(case, ns.param, values, task=ns.task, out=ns.out, workers=ns.workers,
+                    scheduler=ns.scheduler, resume=not ns.no_resume, progress=not ns.quiet,
+                    plot=True if ns.plot else None, **_memory(api.sweep, ns))
+    n, n_ok = len(res.values), int(res.ok.sum())
+    print(f"sweep {ns.param}: {n_ok} of {n} cases ok ({len(res.resumed)} resumed); "
+          f"table in {Path(ns.out) / 'table.csv'}")
     failed = res.failed()
-    log.warning("%d of %d cases ok; results in %s", int(res.ok.sum()), len(res.values), ns.out)
+    if not failed:
+        return 0
     for r in failed:
-        log.warning("failed: %s = %s: %s", ns.param, r.get("value"), r.get("error"))
-    return 1 if failed and not res.ok.any() else 0
+        log.error("failed: %s = %s: %s", ns.param, r.get("value"),
+                  (str(r.get("error")).splitlines() or [""])[0])
+    from .sweep import _fmt_value
+
+    names = [f"case_{r['index']:03d}_{ns.param}={_fmt_value(r['value'])}.json"
+             for r in failed[:3]]
+    where = ", ".join(str(Path(ns.out) / nm) for nm in names) + (" ..." if len(failed) > 3
+                                                                 else "")
+    refused = all(r.get("case") is None for r in failed)
+    raise CasesFailed(f"{len(failed)} of {n} cases failed"
+                      f"{' (refused values)' if refused else ''}; their errors are in {where} "
+                      f"and in {Path(ns.out) / 'table.csv'}; the {n_ok} finished cases are kept",
+                      2 if refused else 3)
 
 
-def cmd_plot(ns):
-    path = ns.path
-    if not path.exists():
-        raise ParameterError("path", str(path), "an existing result file (.nc) or sweep directory")
+def _plot_sweep_dir(path: Path, outdir: Path):
     from . import plot
+    from .sweep import SweepResult
 
-    if path.is_dir():
+    table = param = None
+    if (path / "manifest.json").exists():
+        try:
+            res = SweepResult.from_dir(path)
+        except (ValueError, KeyError, TypeError, AttributeError):
+            res = None
+        if res is not None:
+            table, param = res.table(), res.param
+    if table is None:
         import csv
 
         table_path = path / "table.csv"
         if not table_path.exists():
-            raise ParameterError("path", str(path), "a sweep directory containing table.csv")
+            raise ParameterError("path", str(path), "a sweep directory (with manifest.json or "
+                                 "table.csv)")
 
         def num(v):
             return None if v in (None, "", "None") else float(v)
@@ -190,32 +464,40 @@ def cmd_plot(ns):
             with open(table_path, newline="") as fh:
                 reader = csv.DictReader(fh)
                 rows, header = list(reader), list(reader.fieldnames or [])
-            manifest = (json.loads((path / "manifest.json").read_text())
-                        if (path / "manifest.json").exists() else {})
             # SweepResult.to_csv names the x column after the swept parameter (first column)
-            param = manifest.get("param") or (header[0] if header else "value")
-            xcol = next((k for k in ("values", param) if k in header), None)
-            if xcol is None:
-                raise ValueError(f"table.csv has no {param!r} column")
-            table = {"values": [num(r.get(xcol)) for r in rows],
+            param = header[0] if header else "value"
+            table = {"values": [num(r.get(param)) for r in rows],
                      "rel_u2": [num(r.get("rel_u2")) for r in rows],
                      "rel_u3": [num(r.get("rel_u3")) for r in rows]}
-        except (OSError, ValueError, AttributeError) as exc:
+        except (OSError, ValueError, AttributeError, TypeError) as exc:
             why = (str(exc).splitlines() or [""])[0]
             raise ParameterError("path", str(path), "a sweep directory written by "
                                  "'shellfriction sweep'", why) from None
-        outdir = ns.out or path
-        outdir.mkdir(parents=True, exist_ok=True)   # plot_sweep expects an existing directory
-        out = plot.plot_sweep(table, outdir / f"sweep_{param}", param,
-                              log=param in ("nu_F", "delta_h", "delta_E"))
+    outdir.mkdir(parents=True, exist_ok=True)
+    logs = getattr(plot, "LOG_PARAMS", LOG_PARAMS)
+    return plot.plot_sweep(table, outdir / f"sweep_{param}", param, log=param in logs)
+
+
+def cmd_plot(ns):
+    path = ns.path
+    if not path.exists():
+        raise ParameterError("path", str(path), "an existing result file (.nc) or sweep directory")
+    _out_dir(ns.out)
+    from . import plot
+
+    if path.is_dir():
+        out = _plot_sweep_dir(path, ns.out or path)
     else:
         from .io import read_netcdf
 
         try:
             res = read_netcdf(path)
-        except (OSError, ValueError) as exc:
+        except ImportError:
+            raise
+        except Exception as exc:             # noqa: BLE001 - any unreadable / foreign file
+            why = (str(exc).splitlines() or [type(exc).__name__])[0]
             raise ParameterError("path", str(path), "a shellfriction result file (.nc)",
-                                 str(exc).splitlines()[0]) from None
+                                 f"{type(exc).__name__}: {why}") from None
         out = plot.plot_result(res, ns.out or path.parent)
     for p in out:
         log.info("wrote %s", p)
@@ -224,8 +506,10 @@ def cmd_plot(ns):
 def cmd_paper(ns):
     from .paper import run_paper
 
+    _out_dir(ns.out)
+    kw = _memory(run_paper, ns)
     run_paper(ns.out, quick=ns.quick, workers=ns.workers, scheduler=ns.scheduler,
-              progress=not ns.quiet)
+              progress=not ns.quiet, **kw)
 
 
 def _pin_blas():
@@ -271,6 +555,8 @@ class _StderrHandler(logging.StreamHandler):
 def main(argv=None) -> int:
     ap = build_parser()
     ns = ap.parse_args(argv)
+    if getattr(ns, "plot", False) and getattr(ns, "out", None) is None:
+        ap.error("argument --plot: needs --out DIR (the directory the figures are written to)")
     level = logging.ERROR if ns.quiet else (logging.DEBUG if ns.verbose else logging.INFO)
     if not log.handlers:                 # configure our logger only (not the root: libraries
         h = _StderrHandler()             # such as fontTools log at INFO)
@@ -280,30 +566,64 @@ def main(argv=None) -> int:
     log.setLevel(level)
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")        # inherited by sweep workers
+    from .workers import Interrupted
+
     try:
         _pin_blas()
         return int(COMMANDS[ns.command](ns) or 0)
     except KeyboardInterrupt:
-        print("shellfriction: interrupted", file=sys.stderr)
+        print("shellfriction: interrupted (finished sweep cases are kept)", file=sys.stderr)
         return 130
+    except Interrupted as exc:
+        print(f"shellfriction: {exc} (finished sweep cases are kept)", file=sys.stderr)
+        return 128 + exc.signum
     except Exception as exc:             # one line and no traceback unless --verbose
         if ns.verbose:
             raise
         prefix, code = _classify(exc)
         first = (str(exc).splitlines() or [""])[0]
+        if isinstance(exc, ParameterError):
+            first += _suggestion(exc)
         if code == 1:                    # unexpected, e.g. a singular factorisation
             first = f"{type(exc).__name__}: {first} (rerun with --verbose for the traceback)"
         print(f"shellfriction: {prefix}: {first}", file=sys.stderr)
         return code
 
 
+def _suggestion(exc: ParameterError) -> str:
+    """" ; did you mean nu_F?" for a misspelt key, parameter or choice."""
+    from .config import DELTA_KEYS, KEYS
+
+    keys = (*KEYS, *sorted(DELTA_KEYS))
+    valid = str(getattr(exc, "valid", ""))
+    if exc.name in ("param", "--param"):
+        return _did_you_mean(exc.value, keys)
+    if exc.name in keys or not valid.startswith("one of: "):
+        return ""
+    candidates = [c.strip() for c in valid[len("one of: "):].split(",")]
+    word = exc.value if exc.name.startswith("-") or exc.name in ("model", "task", "profile") \
+        else exc.name
+    return _did_you_mean(word, candidates)
+
+
 def _classify(exc) -> tuple[str, int]:
-    """(message prefix, exit status): user errors 2, solver failures 3, anything else 1."""
+    """(message prefix, exit status): user errors 2, solver and sweep failures 3, anything
+    else 1."""
+    resource_error = getattr(errors, "ResourceError", None)
+    if resource_error is not None and isinstance(exc, resource_error):
+        return "error", 2
+    if isinstance(exc, CasesFailed):
+        return "error", exc.code
     if isinstance(exc, SolverError):
         return "solver failed", 3
+    from .sweep import SweepError
+
+    if isinstance(exc, SweepError):
+        return "sweep failed", 3
     if isinstance(exc, (ShellFrictionError, ImportError)):   # incl. ParameterError
         return "error", 2
     return "failed", 1
+
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())

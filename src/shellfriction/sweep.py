@@ -5,7 +5,8 @@
 executor with the :class:`concurrent.futures.Executor` interface:
 
 * default: a local :class:`~concurrent.futures.ProcessPoolExecutor` of ``workers`` (default
-  ``os.cpu_count()``) processes, start method ``spawn`` (see :data:`START_METHOD`);
+  ``os.cpu_count()``) processes (see :mod:`shellfriction.workers`: start method, BLAS threads,
+  workers that die with their parent, scripts without a main guard);
 * ``workers=1`` or ``executor="serial"``: in this process, in order (debugging, benchmarks);
 * ``executor=``: any object whose ``submit(fn, *args)`` returns futures, e.g. a
   ``ThreadPoolExecutor``, a ``ProcessPoolExecutor`` of your own (see :func:`process_pool`) or a
@@ -16,41 +17,46 @@ executor with the :class:`concurrent.futures.Executor` interface:
 The worker receives the plain dict ``case.to_dict()``, rebuilds the case with
 :meth:`Case.from_dict`, runs the task, calls ``.summary()`` on a :class:`Result` and returns a
 JSON-able dict (numpy types converted, NaN/inf -> None). Every exception of the task (including
-:class:`~shellfriction.errors.SolverError`) and every failure of the executor (a crashed worker,
-a cancelled future) makes that case ``"failed"`` with its message; the other cases still run.
-A value that ``with_param`` refuses (:class:`~shellfriction.errors.ParameterError`) is recorded as
-failed without being submitted.
+:class:`~shellfriction.errors.SolverError`) makes that case ``"failed"`` with its message; the
+other cases still run. A value that ``with_param`` refuses
+(:class:`~shellfriction.errors.ParameterError`) is recorded as failed without being submitted.
+
+What a sweep with ``out`` guarantees:
+
+* **one writer**: the directory is locked for the whole run (:class:`~shellfriction.dirlock.
+  DirLock`, the file ``sweep.lock`` naming pid, host and start time); a second sweep on it, in
+  this or another process, gets :class:`~shellfriction.dirlock.LockedError` naming the holder.
+  A lock left by a process that was killed is taken over, with a warning;
+* **one sweep per directory**: the manifest keeps a fingerprint of the base case, the parameter
+  and the task; a directory that holds another sweep is refused
+  (:class:`SweepConflictError`), the same sweep is resumed (finished cases are not recomputed;
+  the list of values may change);
+* **nothing passes for a success**: the manifest's ``status`` is "complete" only when every case
+  was attempted (``n_failed`` counts the failed ones, ``failed_files`` names their files); a
+  process pool that breaks (a worker killed, e.g. out of memory) makes the sweep "failed" and
+  raises :class:`SweepError`; SIGINT, SIGTERM and SIGHUP stop the workers, mark the manifest
+  "interrupted" and re-raise (KeyboardInterrupt, or :class:`~shellfriction.workers.Interrupted`,
+  a SystemExit with status 128 + signum); after a SIGKILL, :func:`sweep_status` and the next
+  run report the stale "running" manifest as "interrupted";
+* **the summary follows the files**: at the end (also after a failure or an interruption)
+  ``table.csv`` is rewritten from the case files; the plot ``sweep_<param>.png/.pdf`` too when
+  asked for (``plot=True``) or already there (``plot=None``).
 
 Files (``out`` = a directory, created if needed), all written atomically by the parent process:
 
-* ``manifest.json`` at the start: ``param``, ``values``, ``task``, ``base_case``, ``files``, the
-  executor, ``status`` "running"; rewritten at the end with ``status`` "complete" (or
-  "interrupted" after a KeyboardInterrupt, "aborted" after another exception) and the counts
-  ``n_ok``, ``n_failed``, ``n_resumed``.
+* ``manifest.json`` at the start: ``param``, ``values``, ``task``, ``base_case``,
+  ``fingerprint``, ``files``, the executor, ``pid``, ``host``, ``status`` "running"; rewritten
+  at the end with ``status`` "complete", "interrupted" or "failed" (with ``error``) and the
+  counts ``n_ok``, ``n_failed``, ``n_resumed``, ``failed_files``.
 * ``case_<index:03d>_<param>=<value>.json`` (value formatted ``%.6g``) as each case finishes:
   ``index, param, value, task, case`` (the case dict, None for an invalid value), ``status``
   ("ok" | "failed"), ``result``, ``error`` ("Type: message" or None), ``traceback`` (the last
   lines, or None), ``seconds`` (task wall time), ``started``, ``finished`` (UTC ISO 8601),
   ``host``, ``pid``.
+* ``table.csv`` (:meth:`SweepResult.to_csv`) and, when plotted, ``sweep_<param>.png/.pdf``.
 
 ``resume=True`` loads instead of recomputing every case whose file has status "ok", the same
-case dict and the same task name; failed cases are retried. An interruption (KeyboardInterrupt)
-cancels the pending futures (and stops the workers of a pool the sweep created), leaves the
-finished files and re-raises.
-
-BLAS threads: N single-threaded worker processes, not N processes x N BLAS threads (on a 2-core
-machine the oversubscription made the small LAPACK calls 5-20x slower). OpenBLAS / MKL / OpenMP
-read ``*_NUM_THREADS`` once, when they are loaded, and a spawned worker imports the parent's
-``__main__`` module (and so usually numpy) *before* the pool's initializer runs, so setting the
-variables in the initializer alone is too late. Hence, for a process pool the sweep sets
-:data:`PIN_ENV` in its own ``os.environ`` while it submits (workers are spawned by ``submit``
-and inherit it; the previous values are restored afterwards) and the initializer
-:func:`pin_threads` sets them again (and applies ``threadpoolctl`` when installed); Dask's nanny
-sets the same variables in its workers by default (``distributed.nanny.pre-spawn-environ``), and
-the sweep also calls :func:`pin_threads` via ``client.run`` and inside each task that runs in
-another process. The serial mode cannot change the BLAS threads of this process (the libraries
-are loaded already) except through ``threadpoolctl``, which it uses for the duration of the
-sweep when installed; otherwise start Python with the variables set (the Makefile does).
+case dict and the same task name; failed cases are retried.
 """
 
 from __future__ import annotations
@@ -58,34 +64,38 @@ from __future__ import annotations
 import concurrent.futures as cf
 import contextlib
 import csv
-import datetime
 import functools
-import importlib
+import hashlib
 import io as _stdio
 import json
+import logging
 import math
-import multiprocessing
 import numbers
 import os
 import pickle
-import signal
 import socket
-import sys
-import time
-import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterable, Mapping
+from typing import Iterable, Mapping
 
 import numpy as np
 
 from .config import DELTA_KEYS, KEYS, Case
-from .errors import ParameterError
+from .dirlock import DirLock, LockedError, describe, is_locked
+from .errors import ParameterError, ShellFrictionError
 from .geometry import valid_b_range
 from .io import _to_jsonable, atomic_write_text, package_version, write_json
+from .workers import (GUARD_HINT, PIN_ENV, START_METHOD, Interrupted, Progress, Runner,
+                      SweepSetupError, _load, _message, _now, _run_point, _traceback,
+                      as_completed, check_main_guard, check_runner_args, in_worker_bootstrap,
+                      interruptible, launching_without_main, limited_here, needs_main,
+                      open_runner, pin_threads, pinned_environ, process_pool)
 
-__all__ = ["TASKS", "PIN_ENV", "START_METHOD", "PAPER_SWEEPS", "SweepResult", "sweep",
-           "sweep_many", "paper_sweeps", "pin_threads", "process_pool", "resolve_task"]
+__all__ = ["TASKS", "PIN_ENV", "START_METHOD", "PAPER_SWEEPS", "SweepResult", "SweepError",
+           "SweepConflictError", "LockedError", "Interrupted", "sweep", "sweep_many",
+           "sweep_status", "paper_sweeps", "pin_threads", "process_pool", "resolve_task"]
+
+log = logging.getLogger("shellfriction.sweep")
 
 #: registered tasks: name -> "module:function", imported lazily (in the worker, and once in the
 #: parent to report a missing module early). A Result is turned into ``result.summary()``.
@@ -95,95 +105,23 @@ TASKS = {
     "two-body": "shellfriction.two_body:solve",
 }
 
-#: environment of every worker process: one BLAS / OpenMP thread per process
-PIN_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-
-#: start method of the default process pool. "spawn", not "fork": the parent may run threads
-#: (tqdm's monitor, a Dask client's event loop, BLAS pools) and a forked child inherits locks held
-#: by them (deadlocks) and the parent's BLAS state. "spawn" rather than "forkserver": every worker
-#: is a fresh interpreter started from the parent's *current* environment and sys.path (so the
-#: pinned thread variables and e.g. a test directory reach it), the same on Linux, macOS and
-#: Windows, and the same as Dask's workers (``distributed.worker.multiprocessing-method``);
-#: a forkserver is one process per parent, started on first use with the environment of that
-#: moment and reused by every later pool, and it does not exist on Windows. The cost, about a
-#: second of imports per worker, is paid once per pool. As for any spawn pool, a script must
-#: guard its entry point with ``if __name__ == "__main__":``.
-START_METHOD = "spawn"
+#: parameters plotted on a logarithmic axis (unless :mod:`shellfriction.plot` says otherwise)
+LOG_PARAMS = ("nu_F", "delta_h", "delta_E")
 
 _RECORD_KEYS = ("index", "param", "value", "task", "case", "status", "result", "error",
                 "traceback", "seconds", "started", "finished", "host", "pid")
-_TB_LINES = 30
-_PINNED = False
+MANIFEST, TABLE = "manifest.json", "table.csv"
 
 
-# ====================================================================== worker-side functions
-def pin_threads() -> None:
-    """Pin this process to one BLAS / OpenMP thread: set :data:`PIN_ENV` in ``os.environ`` (for
-    libraries loaded later and for child processes) and, when ``threadpoolctl`` is installed, limit
-    the thread pools of the libraries already loaded. The initializer of :func:`process_pool`."""
-    global _PINNED
-    os.environ.update(PIN_ENV)
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:
-        pass
-    else:
-        threadpool_limits(limits=1)
-    _PINNED = True
+class SweepError(ShellFrictionError, RuntimeError):
+    """A sweep could not run all its cases (e.g. its process pool broke). The finished cases
+    are kept in the directory; the manifest says "failed" with this message."""
 
 
-def _init_worker() -> None:
-    """Initializer of the pool's workers: pin the threads and ignore Ctrl-C (the parent handles
-    it: it cancels the pending cases and stops the workers)."""
-    pin_threads()
-    with contextlib.suppress(ValueError, OSError):
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+class SweepConflictError(ShellFrictionError, ValueError):
+    """The output directory holds another sweep (other base case, parameter or task) or a
+    ``manifest.json`` that is not a sweep's."""
 
-
-def _load(spec: str) -> Callable:
-    """The object named by ``"package.module:qualified.name"``."""
-    module, sep, name = spec.partition(":")
-    if not sep or not module or not name:
-        raise ValueError(f"task {spec!r}: expected 'module:function'")
-    obj = importlib.import_module(module)
-    for part in name.split("."):
-        obj = getattr(obj, part)
-    return obj
-
-
-def _now() -> str:
-    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="milliseconds")
-
-
-def _message(exc: BaseException) -> str:
-    return f"{type(exc).__name__}: {exc}"
-
-
-def _traceback(exc: BaseException) -> str:
-    lines = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__)).splitlines()
-    return "\n".join(lines[-_TB_LINES:])
-
-
-def _run_point(spec, case_dict: dict, parent_pid: int) -> dict:
-    """Worker function: rebuild the case, run the task, return the outcome (never raises an
-    Exception: a failure becomes ``status="failed"`` with its message)."""
-    if os.getpid() != parent_pid and not _PINNED:
-        pin_threads()                        # another process (e.g. a Dask worker)
-    started, t0 = _now(), time.perf_counter()
-    result = error = tb = None
-    try:
-        fn = _load(spec) if isinstance(spec, str) else spec
-        out = fn(Case.from_dict(case_dict))
-        summary = getattr(out, "summary", None)
-        if callable(summary):
-            out = summary()
-        result = _to_jsonable(out, strict=True)
-        status = "ok"
-    except Exception as exc:                 # noqa: BLE001 - every failure is recorded
-        status, error, tb = "failed", _message(exc), _traceback(exc)
-    return dict(status=status, result=result, error=error, traceback=tb,
-                seconds=time.perf_counter() - t0, started=started, finished=_now(),
-                host=socket.gethostname(), pid=os.getpid())
 
 
 # ====================================================================== tasks and values
@@ -254,6 +192,9 @@ def _check_param(param: str) -> None:
 
 
 # ======================================================================== the sweep plan
+
+
+# ======================================================================== the sweep plan
 @dataclass
 class _Point:
     index: int
@@ -262,6 +203,14 @@ class _Point:
     path: Path | None
     error: str | None = None              # the with_param error of an invalid value
     tb: str | None = None
+
+
+def fingerprint(base_case: Mapping, param: str, task: str) -> str:
+    """What makes two runs the same sweep: a hash of the base case dict, the parameter and the
+    task name (not the values, which may change between runs)."""
+    text = json.dumps({"base_case": _jsonable(dict(base_case)), "param": param, "task": task},
+                      sort_keys=True, separators=(",", ":"), ensure_ascii=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
 @dataclass
@@ -277,10 +226,18 @@ class _Plan:
     records: list = field(default_factory=list)     # by index; None until done
     resumed: list = field(default_factory=list)
     pending: list = field(default_factory=list)     # points to submit
+    status: str = "new"
+    error: str | None = None
+    started: str = field(default_factory=lambda: _now())
+    lock: DirLock | None = None
 
     @property
     def manifest_path(self) -> Path | None:
-        return None if self.out is None else self.out / "manifest.json"
+        return None if self.out is None else self.out / MANIFEST
+
+    @property
+    def fingerprint(self) -> str:
+        return fingerprint(self.base.to_dict(), self.param, self.task_name)
 
     def record(self, p: _Point, outcome: dict) -> dict:
         rec = dict(index=p.index, param=self.param, value=p.value, task=self.task_name,
@@ -288,23 +245,28 @@ class _Plan:
         rec.update({k: outcome.get(k) for k in _RECORD_KEYS if k not in rec})
         return rec
 
-    def manifest(self, status: str, executor: str) -> dict:
+    def manifest(self, executor: str) -> dict:
         done = [r for r in self.records if r is not None]
-        return dict(kind="shellfriction-sweep", version=package_version(), status=status,
-                    param=self.param, values=self.values, task=self.task_name,
-                    base_case=self.base.to_dict(), n=len(self.values),
+        failed = [p.path.name for p, r in zip(self.points, self.records)
+                  if r is not None and r["status"] != "ok" and p.path is not None]
+        return dict(kind="shellfriction-sweep", version=package_version(), status=self.status,
+                    error=self.error, param=self.param, values=self.values,
+                    task=self.task_name, base_case=self.base.to_dict(),
+                    fingerprint=self.fingerprint, n=len(self.values),
                     files=[None if p.path is None else p.path.name for p in self.points],
-                    executor=executor, updated=_now(),
+                    executor=executor, pid=os.getpid(), host=socket.gethostname(),
+                    started=self.started, updated=_now(),
                     n_ok=sum(r["status"] == "ok" for r in done),
                     n_failed=sum(r["status"] != "ok" for r in done),
-                    n_resumed=len(self.resumed))
+                    n_resumed=len(self.resumed), failed_files=failed)
 
-    def write_manifest(self, status: str, executor: str) -> None:
+    def write_manifest(self, executor: str) -> None:
         if self.out is not None:
-            write_json(self.manifest_path, self.manifest(status, executor))
+            write_json(self.manifest_path, self.manifest(executor))
 
 
-def _make_plan(case: Case, param: str, values, task_name: str, out, resume: bool) -> _Plan:
+def _make_plan(case: Case, param: str, values, task_name: str, out) -> _Plan:
+    """The points of one sweep (no file is touched)."""
     if not isinstance(case, Case):
         raise TypeError(f"case must be a shellfriction.config.Case, got {type(case).__name__}")
     _check_param(param)
@@ -312,8 +274,6 @@ def _make_plan(case: Case, param: str, values, task_name: str, out, resume: bool
         raise TypeError(f"values must be a sequence of numbers, got {values!r}")
     values = [_clean_value(v) for v in values]
     out = None if out is None else Path(out)
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
     plan = _Plan(param=param, values=values, base=case, task_name=task_name, out=out)
     plan.records = [None] * len(values)
     for i, v in enumerate(values):
@@ -325,217 +285,132 @@ def _make_plan(case: Case, param: str, values, task_name: str, out, resume: bool
         else:
             p = _Point(i, v, cdict, path)
         plan.points.append(p)
-        if p.case is not None and resume and path is not None:
-            old = _load_record(path)
-            if (old is not None and old.get("status") == "ok" and old.get("case") == p.case
-                    and old.get("task") == task_name and old.get("param") == param
-                    and old.get("index") == i):
-                plan.records[i] = old
-                plan.resumed.append(i)
-                continue
-        if p.case is not None:
-            plan.pending.append(p)
     return plan
+
+
+def _check_out(out: Path) -> None:
+    """Create the directory ``out``; a ParameterError if it is a file or cannot be created."""
+    if out.exists() and not out.is_dir():
+        raise ParameterError("out", str(out), "a directory", "it is an existing file")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ParameterError("out", str(out), "a directory that can be created",
+                             f"{type(exc).__name__}: {exc.strerror or exc}") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise ParameterError("out", str(out), "a writable directory", "permission denied")
+
+
+def _differences(old: dict, plan: _Plan) -> str:
+    """What differs between the sweep in a manifest and ``plan``, in words."""
+    diffs = []
+    if old.get("param") != plan.param:
+        diffs.append(f"parameter {old.get('param')!r} there, {plan.param!r} here")
+    if old.get("task") != plan.task_name:
+        diffs.append(f"task {old.get('task')!r} there, {plan.task_name!r} here")
+    there, here = old.get("base_case") or {}, _jsonable(plan.base.to_dict())
+    if isinstance(there, dict):
+        keys = [k for k in here if _jsonable(there.get(k)) != here[k]]
+        keys += [k for k in there if k not in here]
+        if keys:
+            shown = ", ".join(f"{k} = {there.get(k)!r} there, {here.get(k)!r} here"
+                              for k in keys[:4])
+            diffs.append("base case: " + shown + (" ..." if len(keys) > 4 else ""))
+    return "; ".join(diffs) or "another fingerprint"
+
+
+def _check_manifest(plan: _Plan) -> None:
+    """Refuse a directory that holds another sweep; report a stale "running" manifest."""
+    path = plan.manifest_path
+    if not path.exists():
+        return
+    man = _load_record(path)
+    if man is None or man.get("kind") != "shellfriction-sweep":
+        raise SweepConflictError(f"{plan.out} holds a {MANIFEST} that is not a shellfriction "
+                                 "sweep manifest; choose another directory")
+    old = man.get("fingerprint") or fingerprint(man.get("base_case") or {},
+                                                man.get("param"), man.get("task"))
+    if old != plan.fingerprint:
+        raise SweepConflictError(
+            f"{plan.out} holds another sweep ({_differences(man, plan)}); its files would be "
+            "mixed with this one: choose another directory or remove that one")
+    if man.get("status") == "running":       # we hold the lock: its writer is gone
+        who = describe(plan.lock.stale) if plan.lock is not None and plan.lock.stale else \
+            f"pid {man.get('pid', '?')} on host {man.get('host', '?')}"
+        log.warning("%s: the previous run of this sweep (%s) did not finish: it was "
+                    "interrupted; its finished cases are kept and resumed", plan.out, who)
+
+
+def _resume(plan: _Plan, resume: bool) -> None:
+    """Fill ``plan.records`` from the matching case files; list the points still to run."""
+    for p in plan.points:
+        if p.case is None:
+            continue
+        if resume and p.path is not None:
+            old = _load_record(p.path)
+            if (old is not None and old.get("status") == "ok" and old.get("case") == p.case
+                    and old.get("task") == plan.task_name and old.get("param") == plan.param
+                    and old.get("index") == p.index):
+                plan.records[p.index] = old
+                plan.resumed.append(p.index)
+                continue
+        plan.pending.append(p)
+
+
+def _open_dir(plan: _Plan, resume: bool) -> None:
+    """Create and lock the plan's directory, check its manifest, find the finished cases."""
+    if plan.out is None:
+        _resume(plan, resume)
+        return
+    _check_out(plan.out)
+    lock = DirLock(plan.out, what="sweep")
+    try:
+        lock.acquire()
+    except PermissionError as exc:
+        raise ParameterError("out", str(plan.out), "a writable directory",
+                             f"{type(exc).__name__}: {exc.strerror or exc}") from None
+    plan.lock = lock
+    try:
+        _check_manifest(plan)
+        _resume(plan, resume)
+    except BaseException:
+        _close_dir(plan)
+        raise
+
+
+def _close_dir(plan: _Plan) -> None:
+    lock, plan.lock = plan.lock, None
+    if lock is not None:
+        lock.release()
 
 
 def _load_record(path: Path) -> dict | None:
     try:
         with open(path, encoding="utf-8") as f:
             rec = json.load(f)
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):
         return None
     return rec if isinstance(rec, dict) else None
 
 
-# ============================================================================== executors
-def process_pool(workers: int | None = None) -> cf.ProcessPoolExecutor:
-    """The default executor: a ``ProcessPoolExecutor`` of ``workers`` (default
-    ``os.cpu_count()``) processes, start method :data:`START_METHOD`, initializer pinning one
-    BLAS thread per worker. Create one to share it between calls of :func:`sweep`."""
-    n = (os.cpu_count() or 1) if workers is None else int(workers)
-    if n < 1:
-        raise ValueError(f"workers must be >= 1, got {workers!r}")
-    return cf.ProcessPoolExecutor(max_workers=n,
-                                  mp_context=multiprocessing.get_context(START_METHOD),
-                                  initializer=_init_worker)
+def sweep_status(out) -> str | None:
+    """The status of the sweep in directory ``out`` (None if it holds none): the manifest's
+    "running", "complete", "interrupted" or "failed", except that a "running" manifest whose
+    writer no longer holds the directory's lock (it was killed) reads "interrupted"."""
+    man = _load_record(Path(out) / MANIFEST)
+    if man is None or man.get("kind") != "shellfriction-sweep":
+        return None
+    status = man.get("status")
+    if status == "running" and not is_locked(out):
+        return "interrupted"
+    return status
 
 
-def _is_dask_client(obj) -> bool:
-    return type(obj).__module__.split(".")[0] == "distributed" and hasattr(obj, "scheduler_info")
-
-
-def _dask_client(address: str):
-    try:
-        import distributed
-    except ImportError as exc:
-        raise ImportError("scheduler= needs Dask's distributed scheduler: "
-                          "pip install shellfriction[dask]") from exc
-    return distributed.Client(address)
-
-
-@contextlib.contextmanager
-def _pinned_environ():
-    """Set :data:`PIN_ENV` in this process's environment for the block (spawned workers inherit
-    it), then restore the previous values."""
-    old = {k: os.environ.get(k) for k in PIN_ENV}
-    os.environ.update(PIN_ENV)
-    try:
-        yield
-    finally:
-        for k, v in old.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-
-
-def _limited_here():
-    """One BLAS thread in this process for the block if threadpoolctl is installed (restored
-    afterwards); otherwise nothing (the variables cannot act on libraries already loaded)."""
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:
-        return contextlib.nullcontext()
-    return threadpool_limits(limits=1)
-
-
-class _Runner:
-    """How the cases are run: ``kind`` "serial", "pool" (a ProcessPoolExecutor), "dask" or
-    "executor" (any other object with ``submit``); ``owned``: created (and closed) by us."""
-
-    def __init__(self, kind: str, executor=None, owned: bool = False, label: str = ""):
-        self.kind, self.executor, self.owned, self.label = kind, executor, owned, label
-
-    def submit(self, fn, *args):
-        if self.kind == "dask":
-            return self.executor.submit(fn, *args, pure=False)
-        return self.executor.submit(fn, *args)
-
-    def close(self, interrupted: bool = False) -> None:
-        if not self.owned or self.executor is None:
-            return
-        if self.kind == "pool":
-            procs = list((getattr(self.executor, "_processes", None) or {}).values())
-            self.executor.shutdown(wait=not interrupted, cancel_futures=interrupted)
-            if interrupted:                  # stop the cases still running, now
-                for proc in procs:
-                    with contextlib.suppress(Exception):
-                        proc.terminate()
-                for proc in procs:
-                    with contextlib.suppress(Exception):
-                        proc.join(5)
-        elif self.kind == "dask":
-            with contextlib.suppress(Exception):
-                self.executor.close()
-
-
-def _check_runner_args(executor, scheduler, workers) -> None:
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
-                                or workers < 1):
-        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
-    if executor is not None and scheduler is not None:
-        raise ValueError("give either executor= or scheduler=, not both")
-    serial = isinstance(executor, str) and executor == "serial"
-    if workers is not None and (scheduler is not None or
-                                (executor is not None and not (serial and workers == 1))):
-        raise ValueError("workers= sizes the default process pool; it cannot be combined "
-                         "with executor= or scheduler=")
-    if isinstance(executor, str) and executor != "serial":
-        raise ValueError(f"executor must be 'serial' or an Executor, got {executor!r}")
-    if scheduler is not None and not isinstance(scheduler, str):
-        raise TypeError(f"scheduler must be an address string, got {scheduler!r}")
-    if executor is not None and not isinstance(executor, str) and \
-            not callable(getattr(executor, "submit", None)):
-        raise TypeError(f"executor must have a submit() method, got {executor!r}")
-
-
-def _open_runner(executor, scheduler, workers, n_pending: int) -> _Runner:
-    _check_runner_args(executor, scheduler, workers)
-    if isinstance(executor, str):
-        return _Runner("serial", label="serial")
-    if executor is None and scheduler is None and workers == 1:
-        return _Runner("serial", label="serial")
-    if scheduler is not None:
-        client = _dask_client(scheduler)
-        return _Runner("dask", client, owned=True, label=f"distributed.Client({scheduler})")
-    if executor is not None:
-        if _is_dask_client(executor):
-            address = getattr(getattr(executor, "scheduler", None), "address", "?")
-            return _Runner("dask", executor, label=f"distributed.Client({address})")
-        kind = "pool" if isinstance(executor, cf.ProcessPoolExecutor) else "executor"
-        return _Runner(kind, executor, label=type(executor).__name__)
-    n = min(workers or os.cpu_count() or 1, max(n_pending, 1))
-    return _Runner("pool", process_pool(n), owned=True,
-                   label=f"ProcessPoolExecutor({START_METHOD}, {n} workers)")
-
-
-def _as_completed(futures: list):
-    if all(isinstance(f, cf.Future) for f in futures):
-        yield from cf.as_completed(futures)
-        return
-    if futures and type(futures[0]).__module__.split(".")[0] == "distributed":
-        from distributed import as_completed
-        yield from as_completed(futures)
-        return
-    pending = list(futures)                  # any other future type: poll done()
-    while pending:
-        done = [f for f in pending if f.done()]
-        if not done:
-            time.sleep(0.02)
-            continue
-        for f in done:
-            pending.remove(f)
-            yield f
-
-
-# ============================================================================== progress
-class _Progress:
-    """A tqdm bar on stderr (or a one-line counter if tqdm is missing); nothing if disabled."""
-
-    def __init__(self, total: int, initial: int, desc: str, enabled: bool):
-        self.total, self.done, self.failed, self.desc = total, initial, 0, desc
-        self.bar, self.enabled = None, enabled and total > 0
-        if not self.enabled:
-            return
-        try:
-            from tqdm.auto import tqdm
-        except ImportError:
-            self._line()
-        else:
-            self.bar = tqdm(total=total, initial=initial, desc=desc, unit="case",
-                            file=sys.stderr, dynamic_ncols=True)
-
-    def _line(self, end: str = "") -> None:
-        extra = f", {self.failed} failed" if self.failed else ""
-        sys.stderr.write(f"\r{self.desc}: {self.done}/{self.total}{extra}{end}")
-        sys.stderr.flush()
-
-    def update(self, status: str) -> None:
-        self.done += 1
-        self.failed += status != "ok"
-        if not self.enabled:
-            return
-        if self.bar is not None:
-            if self.failed:
-                self.bar.set_postfix(failed=self.failed, refresh=False)
-            self.bar.update(1)
-        else:
-            self._line()
-
-    def close(self) -> None:
-        if not self.enabled:
-            return
-        if self.bar is not None:
-            self.bar.close()
-        else:
-            self._line("\n")
-
-
-# ================================================================================ results
 @dataclass
 class SweepResult:
     """The outcome of one sweep. ``records`` are the per-case dicts (the JSON files' content),
-    in the order of ``values``; ``resumed`` the indices loaded from existing files."""
+    in the order of ``values``; ``resumed`` the indices loaded from existing files; ``status``
+    the manifest's status ("complete", "interrupted", ...; see :func:`sweep_status`)."""
 
     param: str
     values: list
@@ -543,6 +418,7 @@ class SweepResult:
     task: str = ""
     out: Path | None = None
     resumed: list = field(default_factory=list)
+    status: str = ""
 
     def __len__(self) -> int:
         return len(self.records)
@@ -594,82 +470,157 @@ class SweepResult:
         """Read a sweep back from its directory (manifest and case files; a missing case file
         becomes a failed record "not computed")."""
         out = Path(out)
-        man = _load_record(out / "manifest.json")
+        man = _load_record(out / MANIFEST)
         if man is None or man.get("kind") != "shellfriction-sweep":
             raise ValueError(f"{out}: no sweep manifest.json")
         records = []
         for i, (v, name) in enumerate(zip(man["values"], man["files"])):
-            rec = _load_record(out / name) if name else None
+            safe = isinstance(name, str) and Path(name).name == name and \
+                name.startswith("case_") and name.endswith(".json")
+            rec = _load_record(out / name) if safe else None
             if rec is None:
                 rec = dict.fromkeys(_RECORD_KEYS) | dict(
                     index=i, param=man["param"], value=v, task=man["task"], status="failed",
                     error="not computed")
             records.append(rec)
-        return cls(man["param"], list(man["values"]), records, man["task"], out)
+        return cls(man["param"], list(man["values"]), records, man["task"], out,
+                   status=sweep_status(out) or "")
+
+
 
 
 # ================================================================================== sweeps
-def _run_plans(plans: list[_Plan], spec, *, executor, scheduler, workers, progress,
-               desc: str) -> None:
-    """Run the pending points of all plans on one runner, filling the plans' records."""
-    _check_runner_args(executor, scheduler, workers)
-    pending = [(plan, p) for plan in plans for p in plan.pending]
-    n_pending = len(pending)
-    runner = _open_runner(executor, scheduler, workers, n_pending) if n_pending else \
-        _Runner("serial", label="none (all resumed)")
-    if runner.kind == "pool" and not isinstance(spec, str):
+def _uses_pool(executor, scheduler, workers) -> bool:
+    """Whether the cases will run in a local process pool."""
+    if scheduler is not None or isinstance(executor, str):
+        return False
+    if executor is None:
+        return workers != 1
+    return isinstance(executor, cf.ProcessPoolExecutor)
+
+
+def _check_spec(spec, pool: bool) -> None:
+    if not pool:
+        return
+    if not isinstance(spec, str):
         try:
             pickle.dumps(spec)
         except Exception as exc:             # noqa: BLE001
-            runner.close()
             raise TypeError("a task for a process pool must be picklable (a module-level "
                             f"function, not a lambda or a local function): {exc}") from exc
+    check_main_guard(spec)
+
+
+def _pool_death(procs: list) -> str:
+    """Why a process pool broke, from its workers' exit codes."""
+    codes = []
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.join(1)
+        code = getattr(proc, "exitcode", None)
+        if code is not None and code != 0:
+            codes.append(code)
+    if not codes:
+        return "a worker process ended abruptly"
+    parts = []
+    for code in sorted(set(codes)):
+        if code < 0:
+            try:
+                import signal
+
+                name = signal.Signals(-code).name
+            except ValueError:
+                name = f"signal {-code}"
+            hint = " (out of memory?)" if name == "SIGKILL" else ""
+            parts.append(f"killed by {name}{hint}")
+        else:
+            parts.append(f"exit status {code}")
+    return "a worker process was " + ", ".join(parts) if all(c < 0 for c in codes) else \
+        "a worker process ended with " + ", ".join(parts)
+
+
+def _run_plans(plans: list[_Plan], spec, guard, *, executor, scheduler, workers, progress,
+               desc: str, check_memory: bool) -> None:
+    """Run the pending points of all plans on one runner, filling the plans' records and
+    statuses (the manifests are rewritten at the end, whatever happens). Raises SweepError if
+    the process pool broke; re-raises KeyboardInterrupt / Interrupted / any other error."""
+    pending = [(plan, p) for plan in plans for p in plan.pending]
+    runner = open_runner(executor, scheduler, workers, len(pending)) if pending else \
+        Runner("serial", label="none (all resumed)")
     total = sum(len(plan.values) for plan in plans)
-    bar = _Progress(total, sum(len(plan.resumed) for plan in plans), desc, progress)
+    bar = Progress(total, sum(len(plan.resumed) for plan in plans), desc, progress)
 
     def finish(plan: _Plan, p: _Point, outcome: dict) -> None:
         rec = plan.record(p, outcome)
-        plan.records[p.index] = rec
-        if p.path is not None:
-            write_json(p.path, rec)
+        with guard.critical():
+            plan.records[p.index] = rec
+            if p.path is not None:
+                write_json(p.path, rec)
         bar.update(rec["status"])
 
-    status = "aborted"
     parent = os.getpid()
     futures: dict = {}
+    broken: list = []
+    procs: list = []
     try:
         for plan in plans:
-            plan.write_manifest("running", runner.label)
+            plan.status = "running"
+            with guard.critical():
+                plan.write_manifest(runner.label)
             for p in plan.points:                        # invalid values: failed at once
                 if p.case is None:
-                    host = socket.gethostname()
                     finish(plan, p, dict(status="failed", error=p.error, traceback=p.tb,
                                          seconds=0.0, started=_now(), finished=_now(),
-                                         host=host, pid=parent))
+                                         host=socket.gethostname(), pid=parent))
         if runner.kind == "serial":
-            with _limited_here():
+            with limited_here():
                 for plan, p in pending:
-                    finish(plan, p, _run_point(spec, p.case, parent))
+                    finish(plan, p, _run_point(spec, p.case, parent, check_memory))
         else:
             if runner.kind == "dask":
                 with contextlib.suppress(Exception):
                     runner.executor.run(pin_threads)
-            env = _pinned_environ() if runner.kind == "pool" else contextlib.nullcontext()
-            with env:
+            pool = runner.kind == "pool"
+            with pinned_environ() if pool else contextlib.nullcontext(), \
+                    launching_without_main(pool and not needs_main(spec)):
                 for plan, p in pending:
-                    futures[runner.submit(_run_point, spec, p.case, parent)] = (plan, p)
-                for fut in _as_completed(list(futures)):
+                    fut = runner.submit(_run_point, spec, p.case, parent, check_memory)
+                    futures[fut] = (plan, p)
+                procs = runner.processes()
+                for fut in as_completed(list(futures)):
                     plan, p = futures.pop(fut)
                     try:
                         outcome = fut.result()
+                    except cf.process.BrokenProcessPool as exc:
+                        broken.append((plan, p, exc))
+                        continue
                     except Exception as exc:     # noqa: BLE001 - executor-level failure
                         outcome = dict(status="failed", error=_message(exc),
                                        traceback=_traceback(exc), finished=_now())
                     finish(plan, p, outcome)
-        status = "complete"
+        if broken:
+            n_done = sum(r is not None for plan in plans for r in plan.records)
+            why = _pool_death(procs or runner.processes())
+            where = ", ".join(sorted({str(plan.out) for plan in plans if plan.out})) or \
+                "memory (no out= directory)"
+            msg = (f"the process pool broke: {why}; {len(broken)} of {total} cases were not "
+                   f"computed, the {n_done} finished ones are kept in {where}; run the "
+                   "sweep again to compute the rest")
+            if needs_main(spec):
+                msg += f" (if this is a script: {GUARD_HINT})"
+            for plan in plans:
+                plan.status, plan.error = "failed", msg
+            raise SweepError(msg)
+        for plan in plans:
+            plan.status = "complete"
     except BaseException as exc:
-        if isinstance(exc, KeyboardInterrupt):
-            status = "interrupted"
+        guard.stopping = True
+        interrupted = isinstance(exc, (KeyboardInterrupt, Interrupted))
+        for plan in plans:
+            if plan.status != "failed":
+                plan.status = "interrupted" if interrupted else "failed"
+                plan.error = str(exc) if not interrupted else \
+                    ("interrupted by SIGINT" if isinstance(exc, KeyboardInterrupt) else str(exc))
         for fut in futures:
             with contextlib.suppress(Exception):
                 fut.cancel()
@@ -680,18 +631,73 @@ def _run_plans(plans: list[_Plan], spec, *, executor, scheduler, workers, progre
     finally:
         bar.close()
         for plan in plans:
-            with contextlib.suppress(Exception):
-                plan.write_manifest(status, runner.label)
+            with contextlib.suppress(Exception), guard.critical():
+                plan.write_manifest(runner.label)
+
+
+def _plot(res: "SweepResult", out: Path) -> list:
+    from . import plot
+
+    logs = getattr(plot, "LOG_PARAMS", LOG_PARAMS)
+    return plot.plot_sweep(res.table(), out / f"sweep_{res.param}", res.param,
+                           log=res.param in logs)
+
+
+def _write_outputs(plan: _Plan, plot, guard) -> None:
+    """``table.csv`` (and the plot) rewritten from the case files of ``plan.out``."""
+    if plan.out is None:
+        return
+    try:
+        res = SweepResult.from_dir(plan.out)
+    except (ValueError, KeyError, TypeError) as exc:   # pragma: no cover - a manifest we wrote
+        log.warning("%s: cannot read the sweep back: %s", plan.out, exc)
+        return
+    with guard.critical():
+        res.to_csv(plan.out / TABLE)
+    exists = (plan.out / f"sweep_{plan.param}.png").exists()
+    if plan.status == "complete" and (plot is True or (plot is None and exists)):
+        _plot(res, plan.out)
 
 
 def _result(plan: _Plan) -> SweepResult:
     return SweepResult(plan.param, plan.values, plan.records, plan.task_name, plan.out,
-                       sorted(plan.resumed))
+                       sorted(plan.resumed), plan.status)
+
+
+def _check_not_in_worker() -> None:
+    if in_worker_bootstrap():
+        raise SweepSetupError("shellfriction.sweep was called while a worker process was "
+                              f"importing the main module: {GUARD_HINT}")
+
+
+def _run(plans: list[_Plan], spec, *, executor, scheduler, workers, progress, resume,
+         plot, desc: str, check_memory: bool) -> None:
+    """Lock and check the directories, run, write the tables, unlock (whatever happens)."""
+    check_runner_args(executor, scheduler, workers)
+    _check_spec(spec, _uses_pool(executor, scheduler, workers))
+    if plot not in (None, True, False):
+        raise ParameterError("plot", plot, "True, False or None (rewrite an existing plot)")
+    with interruptible() as guard:
+        try:
+            for plan in plans:
+                _open_dir(plan, resume)
+            try:
+                _run_plans(plans, spec, guard, executor=executor, scheduler=scheduler,
+                           workers=workers, progress=progress, desc=desc,
+                           check_memory=check_memory)
+            finally:
+                for plan in plans:
+                    with contextlib.suppress(Exception):
+                        _write_outputs(plan, plot, guard)
+        finally:
+            for plan in plans:
+                _close_dir(plan)
 
 
 def sweep(case: Case, param: str, values, *, task="compare", out=None, executor=None,
           scheduler=None, workers: int | None = None, progress: bool = True,
-          resume: bool = True) -> SweepResult:
+          resume: bool = True, plot: bool | None = None,
+          check_memory: bool = True) -> SweepResult:
     """Run ``task`` on ``case.with_param(param, v)`` for each ``v`` in ``values``.
 
     Parameters
@@ -702,43 +708,60 @@ def sweep(case: Case, param: str, values, *, task="compare", out=None, executor=
     values : sequence of numbers.
     task : ``"compare"`` (default), ``"shell"``, ``"two-body"``, ``"module:function"`` or a
         picklable callable ``f(case) -> dict | Result``.
-    out : directory for ``manifest.json`` and one ``case_<i>_<param>=<v>.json`` per case, or
-        None (no files).
+    out : directory for ``manifest.json``, one ``case_<i>_<param>=<v>.json`` per case and
+        ``table.csv``, or None (no files). Locked while the sweep runs; a directory holding
+        another sweep is refused (:class:`SweepConflictError`).
     executor : None (a local process pool), ``"serial"`` or an object with ``submit`` (a
         ``concurrent.futures.Executor``, a ``distributed.Client``).
     scheduler : address of a Dask scheduler, e.g. ``"tcp://host:8786"``.
     workers : size of the default process pool (default ``os.cpu_count()``); 1 = serial.
     progress : show a progress bar on stderr.
     resume : load the cases already computed in ``out`` (status "ok", same case and task).
+    plot : write ``sweep_<param>.png/.pdf`` in ``out`` (True), never (False), or rewrite it only
+        if it is there already (None, the default), so that it never disagrees with the files.
+    check_memory : passed on as ``check_memory=False`` to a task that takes that keyword (the
+        memory estimate before a case is assembled).
 
     Returns
     -------
-    SweepResult. Failed cases are recorded, not raised; KeyboardInterrupt is re-raised after
-    cancelling the pending cases.
+    SweepResult. Failed cases are recorded, not raised. Raises :class:`~shellfriction.dirlock.
+    LockedError` (another writer), :class:`SweepConflictError` (another sweep in ``out``),
+    :class:`SweepError` (the process pool broke; the finished cases are kept),
+    KeyboardInterrupt or :class:`~shellfriction.workers.Interrupted` (SIGTERM / SIGHUP) after
+    stopping the workers and marking the manifest "interrupted".
     """
+    _check_not_in_worker()
     name, spec = resolve_task(task)
-    plan = _make_plan(case, param, values, name, out, resume)
-    _run_plans([plan], spec, executor=executor, scheduler=scheduler, workers=workers,
-               progress=progress, desc=f"sweep {param}")
+    plan = _make_plan(case, param, values, name, out)
+    _run([plan], spec, executor=executor, scheduler=scheduler, workers=workers,
+         progress=progress, resume=resume, plot=plot, desc=f"sweep {param}",
+         check_memory=check_memory)
     return _result(plan)
 
 
 def sweep_many(case: Case, sweeps: Mapping[str, Iterable], *, task="compare", out=None,
                executor=None, scheduler=None, workers: int | None = None,
-               progress: bool = True, resume: bool = True) -> dict[str, SweepResult]:
+               progress: bool = True, resume: bool = True, plot: bool | None = None,
+               check_memory: bool = True) -> dict[str, SweepResult]:
     """Several sweeps of the same base case, e.g. ``sweep_many(case, paper_sweeps(case))``,
     sharing one executor: all cases are submitted at once (no idle workers between sweeps).
-    Files go to ``out/<param>/``. Returns ``{param: SweepResult}`` in the order of ``sweeps``.
-    The other arguments are those of :func:`sweep`."""
+    Files go to ``out/<param>/`` (each directory locked and checked as by :func:`sweep`).
+    Returns ``{param: SweepResult}`` in the order of ``sweeps``. The other arguments are those
+    of :func:`sweep`."""
+    _check_not_in_worker()
     if not isinstance(sweeps, Mapping) or not sweeps:
         raise TypeError("sweeps must be a non-empty mapping {param: values}")
     name, spec = resolve_task(task)
     root = None if out is None else Path(out)
-    plans = [_make_plan(case, param, values, name, None if root is None else root / param,
-                        resume) for param, values in sweeps.items()]
-    _run_plans(plans, spec, executor=executor, scheduler=scheduler, workers=workers,
-               progress=progress, desc=f"{len(plans)} sweeps")
+    if root is not None and root.exists() and not root.is_dir():
+        raise ParameterError("out", str(root), "a directory", "it is an existing file")
+    plans = [_make_plan(case, param, values, name, None if root is None else root / param)
+             for param, values in sweeps.items()]
+    _run(plans, spec, executor=executor, scheduler=scheduler, workers=workers,
+         progress=progress, resume=resume, plot=plot, desc=f"{len(plans)} sweeps",
+         check_memory=check_memory)
     return {plan.param: _result(plan) for plan in plans}
+
 
 
 # ===================================================================== the paper's sweeps
