@@ -914,3 +914,20 @@ def test_vtk_library_reads_the_files(model_b, tmp_path):
         for name, a in pd.items():
             assert np.array_equal(vtk_to_numpy(out.GetPointData().GetArray(name)), a)
     assert out.GetNumberOfLines() == 1
+
+
+@pytest.mark.skipif(shutil.which("udunits2") is None, reason="udunits2 (udunits-bin) not installed")
+def test_units_are_udunits_strings(model_a, model_b):
+    """Every units string of both files (variables and parameters) parses with UDUNITS-2;
+    tractions are pressures (convertible to Pa)."""
+    units = set()
+    for res in (model_a, model_b):
+        ds = io.to_dataset(res)
+        units |= {ds[n].attrs["units"] for n in ds.variables}
+        units |= set(json.loads(ds.attrs["parameter_units"]).values())
+    assert {"m", "rad", "N m-2", "N m-1", "N", "1", "Pa", "N m-3"} <= units
+    for u in sorted(units):
+        p = subprocess.run(["udunits2", "-H", u, "-W", u], capture_output=True, text=True)
+        assert p.returncode == 0 and "ERROR" not in (p.stdout + p.stderr).upper(), (u, p.stderr)
+    p = subprocess.run(["udunits2", "-H", "N m-2", "-W", "Pa"], capture_output=True, text=True)
+    assert p.returncode == 0 and "1 N m-2 = 1 Pa" in p.stdout
