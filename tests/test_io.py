@@ -172,8 +172,8 @@ def test_dataset_layout(shell, two_body_fake):
     assert {"bonded_u2", "bonded_u3", "contact_multiplier", "contact_traction_T"} <= set(ds)
     st = ds["contact_state"]
     assert st.dtype == np.int8 and st.dims == ("x2",)
-    assert list(st.attrs["flag_values"]) == [0, 1]
-    assert st.attrs["flag_meanings"] == "bonded limiting_equilibrium"
+    assert list(st.attrs["flag_values"]) == [0, 1, 2]
+    assert st.attrs["flag_meanings"] == "bonded limiting_equilibrium apex"
     a = ds.attrs
     assert a["model"] == "shell" and a["Conventions"] == "CF-1.10"
     assert a["shellfriction_version"] and "date_created" in a
@@ -192,6 +192,7 @@ def test_dataset_layout(shell, two_body_fake):
     assert {"contact_traction", "contact_pressure"} <= set(db)
     assert "bonded_u2" not in db and "contact_multiplier" not in db
     assert db["contact_state"].attrs["flag_meanings"] == "stick slip"
+    assert list(db["contact_state"].attrs["flag_values"]) == [0, 1]
 
 
 EXPECTED_UNITS = {
@@ -230,7 +231,10 @@ def test_every_variable_has_units_and_long_name(request, tmp_path, which):
             assert ds["contact_tension"].attrs["flag_meanings"] == "compression tension"
             assert ds["contact_state"].attrs["flag_meanings"] == "stick slip"
         else:
-            assert ds["contact_state"].attrs["flag_meanings"] == "bonded limiting_equilibrium"
+            assert ds["contact_state"].attrs["flag_meanings"] == "bonded limiting_equilibrium apex"
+        meanings = ds["contact_state"].attrs["flag_meanings"].split()
+        assert list(ds["contact_state"].attrs["flag_values"]) == list(range(len(meanings)))
+        assert set(np.unique(ds["contact_state"].values)) <= set(range(len(meanings)))
     # every contact array the model produces is described (a new key needs its metadata)
     assert set(res.contact) <= set(netcdf_io.CONTACT_META[res.model])
 

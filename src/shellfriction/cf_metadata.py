@@ -18,8 +18,9 @@ COMMENT = ("Plane strain: tractions and pressures are per unit area of the conta
            "(N m-2), nodal forces and Lagrange multipliers per metre of cylinder. Contravariant "
            "components u^2, v^2 are in rad (physical tangential displacement phi u^2 in m).")
 
-#: flag meanings of ``contact_state`` per model (0, 1)
-STATE_MEANINGS = {"shell": "bonded limiting_equilibrium", "two-body": "stick slip"}
+#: flag meanings of ``contact_state`` per model, for the values 0, 1, ... (Model A's apex: the
+#: cone's equality with u = 0 at the node, where both branches are active)
+STATE_MEANINGS = {"shell": "bonded limiting_equilibrium apex", "two-body": "stick slip"}
 
 _PER_AREA = "per unit area of the contact surface"
 _COMMON = {
@@ -32,7 +33,7 @@ _COMMON = {
 CONTACT_META = {
     "shell": _COMMON | {
         "state": ("1", "contact state: 0 bonded (strict inequality of Hypothesis 1), "
-                  "1 limiting equilibrium (equality)"),
+                  "1 limiting equilibrium (equality), 2 apex (equality with u = 0)"),
         "gap": ("m", "friction function 2 nu_F u^3 + phi |u^2| of Hypothesis 1 (<= 0; 0 at "
                 "limiting equilibrium)"),
         "multiplier": ("N m-1", "Lagrange multiplier of the friction constraints "

@@ -141,9 +141,9 @@ def _contact_variables(result: Result, N2: int, dv: dict) -> dict:
             if data.dtype != np.int8:
                 attrs.setdefault(_DTYPE_ATTR, str(data.dtype))
                 data = data.astype(np.int8)
-            attrs["flag_values"] = np.array([0, 1], dtype=np.int8)
-            attrs["flag_meanings"] = STATE_MEANINGS.get(str(result.model),
-                                                        "bonded limiting_equilibrium")
+            meanings = STATE_MEANINGS.get(str(result.model), STATE_MEANINGS["shell"])
+            attrs["flag_values"] = np.arange(len(meanings.split()), dtype=np.int8)
+            attrs["flag_meanings"] = meanings
         elif key in BOOL_FLAGS and a.dtype == bool:
             attrs["flag_values"] = np.array([0, 1], dtype=np.int8)
             attrs["flag_meanings"] = BOOL_FLAGS[key]
@@ -245,7 +245,7 @@ def to_dataset(result: Result, *, provenance: dict | None = None):
     body_y, body_z on (x2, x3_body)). Variables: u2 (rad), u3 (m), U_y, U_z (m); bonded_u2,
     bonded_u3 if ``u_bonded``; every (N2,) contact array as ``contact_<key>`` on x2
     (``contact_state`` int8 with flag_values / flag_meanings: Model A "bonded
-    limiting_equilibrium", Model B "stick slip"); for Model B v2, v3, body_U_y, body_U_z on
+    limiting_equilibrium apex", Model B "stick slip"); for Model B v2, v3, body_U_y, body_U_z on
     (x2, x3_body) and the other body arrays as ``body_<key>``. ``provenance`` defaults to
     :func:`shellfriction.provenance.for_result` at the time of the call.
     """

@@ -112,7 +112,8 @@ def collect(solver: dict | None = None, date: str | None = None) -> dict:
 
 def solver_settings(result) -> dict:
     """The solver settings that a :class:`~shellfriction.results.Result` carries: model,
-    method, status, iterations and the tolerances and options the model stored in ``extra``
+    method, status, iterations, the linear solver (if the solver record names it) and the
+    tolerances and options the model stored in ``extra``
     (Model B: ``tol``, ``lm``, ``start``, ``condensed``, ``eps_stages``), Model A's achieved KKT
     residuals (the QP is solved exactly: a KKT point, not a tolerance)."""
     s = result.solver
@@ -123,6 +124,8 @@ def solver_settings(result) -> dict:
     for key in ("tol", "stage_tol", "lm", "start", "condensed", "eps_stages"):
         if key in extra:
             out[key] = extra[key]
+    if getattr(s, "linear_solver", ""):
+        out["linear_solver"] = s.linear_solver
     kkt = getattr(s, "kkt", None)
     if kkt:
         out["kkt_residuals"] = dict(kkt)
