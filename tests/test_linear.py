@@ -51,11 +51,12 @@ def random_grid_spd(shape, ncomp, rng, shift=1.0):
 
 
 def model_a_2d(N2=21, N3=7):
-    """The Model A matrix (foundation + shell on the top row, bottom row clamped)."""
+    """The Model A matrix (foundation + shell on the top row, bottom row clamped) as the model
+    assembles it, with its free unknowns' grid structure (component-major) and the top row."""
     s = shell_model.assemble(Case(N2=N2, N3=N3))
-    g = s.body.grid
-    contact, _ = g.contact_last_order(s.free)
-    return s.K, grid_structure((g.N2, g.N3), 2, s.free), contact
+    shape = tuple(getattr(s.body.grid, "shape", (N2, N3)))
+    st = grid_structure(shape, len(shape), s.free)
+    return s.K, st, np.flatnonzero(st.nodes[:, -1] == shape[-1] - 1)
 
 
 def elasticity_3d(N1=4, N2=6, N3=4, distort=0.15):

@@ -210,23 +210,23 @@ def _runs(idx):
 
 
 def _add(F, r, c, U, lower):
-    """F[r][:, c] += U for sorted index arrays r, c (contiguous runs as slices); ``lower``: U and
-    its target are lower triangles (r is c), blocks strictly above the diagonal are skipped."""
+    """F[r][:, c] += U for sorted index arrays r, c, column run by column run (F and U are
+    column-major); ``lower``: U and its target are lower triangles (r is c), so only the rows
+    from the run's first column down are added."""
     if U.size == 0:
         return
-    rr, cr = _runs(r), _runs(c)
-    if len(rr) * len(cr) <= 4096:
-        for a, b in rr:
-            ra = r[a]
-            for s, t in cr:
-                if lower and b <= s:           # rows a..b-1 all above columns s..t-1
-                    break
-                F[ra:ra + b - a, c[s]:c[s] + t - s] += U[a:b, s:t]
-    elif len(cr) <= 64:
-        for s, t in cr:
-            F[r, c[s]:c[s] + t - s] += U[:, s:t]
-    else:
+    cr = _runs(c)
+    if len(cr) > 256:                            # scattered columns: one fancy-indexed add
         F[np.ix_(r, c)] += U
+        return
+    whole = r.size and r[-1] - r[0] + 1 == r.size
+    for s, t in cr:
+        a = s if lower else 0
+        cs = slice(c[s], c[s] + t - s)
+        if whole:
+            F[r[a]:r[-1] + 1, cs] += U[a:, s:t]
+        else:
+            F[r[a:], cs] += U[a:, s:t]
 
 
 class StructuredCholesky:
