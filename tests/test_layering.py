@@ -59,6 +59,7 @@ GROUP_OF_MODULE = {
     "cf_metadata": "io",
     "sweep": "apps", "plot": "apps", "paper": "apps",
     "dirlock": "apps", "workers": "apps",
+    "contactplot": "apps",
     "api": "api",
     "cli": "cli",
 }

@@ -1,5 +1,7 @@
-"""The comparison study: the paper's six trend claims on a coarse grid, the report, the files."""
+"""The comparison study: the paper's six trend claims judged step by step (synthetic sequences
+and the coarse study), the report, the figure files and their captions."""
 
+import csv
 import json
 from dataclasses import replace
 
@@ -8,7 +10,8 @@ import pytest
 
 from shellfriction import Case
 from shellfriction.cli import main
-from shellfriction.paper import CLAIMS, check_claims, run_paper, trend
+from shellfriction.paper import (CLAIMS, STEP_THRESHOLD, check_claims, judge_trend,
+                                 run_paper, step_classes)
 
 COARSE = dict(N2=41, N3=9, N3_body=5)
 
@@ -28,13 +31,32 @@ def study(tmp_path_factory):
 
 @pytest.mark.parametrize("fig,param,sign,claim", CLAIMS)
 def test_trend_claims_of_the_paper(study, fig, param, sign, claim):
-    """Each of the paper's claims (section 3.2) against the sweep data: the direction of the
-    trend of both relative errors (a fitted slope of log error), not a tuned number."""
-    _, rep = study
+    """Each of the paper's claims (section 3.2) judged on the coarse study: the verdict follows
+    from the steps of both curves, the segments cover the swept range and say what the data
+    do, and every claim holds at least on part of its range (the paper's trends are there)."""
+    out, rep = study
     (c,) = [c for c in rep["claims"] if c["param"] == param]
+    assert c["verdict"] in ("yes", "partly")
     for comp in ("u2", "u3"):
-        assert c[comp]["sign"] == sign, (param, comp, c[comp])
-    assert c["borne_out"]
+        t = c[comp]
+        assert t["n"] == len(SWEEPS[param]) and t["x"] == sorted(SWEEPS[param])
+        segs = t["segments"]
+        assert segs[0]["lo"] == t["x"][0] and segs[-1]["hi"] == t["x"][-1]
+        assert all(p["hi"] == q["lo"] for p, q in zip(segs, segs[1:]))
+        for seg in segs:
+            thr = np.log1p(STEP_THRESHOLD)
+            r = np.log(seg["ratio"])
+            assert (r > thr) if seg["direction"] == "up" else (r < -thr) \
+                if seg["direction"] == "down" else (abs(r) <= thr)
+        assert np.prod([sg["ratio"] for sg in segs]) == pytest.approx(t["ratio"])
+        # the numbers judged are the sweep's, as written to the figure's CSV
+        rows = list(csv.DictReader(open(out / f"fig{fig}_{param}.csv")))
+        e = sorted((float(r_[param]), float(r_["rel_" + comp])) for r_ in rows)
+        assert t["errors"] == pytest.approx([v for _, v in e])
+        assert t["ratio"] == pytest.approx(e[-1][1] / e[0][1])
+    both_yes = all(c[comp]["verdict"] == "yes" for comp in ("u2", "u3"))
+    assert (c["verdict"] == "yes") == both_yes
+    assert c["holds_both"]                      # both errors go the claimed way somewhere
 
 
 def test_report_and_files(study):
@@ -45,23 +67,106 @@ def test_report_and_files(study):
             assert (out / f"fig{fig}_{kind}.pdf").read_bytes()[:4] == b"%PDF"
         assert (out / f"fig{fig}_contact.csv").exists()
     for fig, param, _, _ in CLAIMS:
-        assert (out / f"fig{fig}_{param}.png").exists()
+        assert (out / f"fig{fig}_{param}.png").stat().st_size > 10_000
+        assert (out / f"fig{fig}_{param}.pdf").read_bytes()[:4] == b"%PDF"
         assert len((out / f"fig{fig}_{param}.csv").read_text().splitlines()) == 1 + len(SWEEPS[param])
     text = (out / "report.md").read_text()
-    assert "1.79e-04" in text and "borne out" in text
-    assert json.loads((out / "report.json").read_text())["failed_cases"] == []
+    assert "1.79e-04" in text and "verdict" in text
+    assert f"more than {STEP_THRESHOLD:.0%} of its value" in text       # the threshold, stated
+    for c in rep["claims"]:
+        assert c["claim"] in text and c["summary"] in text
+    # every figure written is listed with its caption, and every listed figure exists
+    listed = [f["file"] for f in rep["figures"]]
+    assert sorted(listed) == sorted(p.name for p in out.glob("*.png"))
+    for f in rep["figures"]:
+        assert (out / f["file"]).exists() and f"**[{f['file']}]({f['file']})**: " in text
+        assert f["caption"] in text
+    sweeps = [f for f in rep["figures"] if "_delta_" in f["file"] or "_nu_F" in f["file"]]
+    assert len(sweeps) == 6 and all("RE(uⁱ) = √(Σ_{k,l}" in f["caption"] for f in sweeps)
+    for code in ("nu_F", "delta_tau", "delta_h", "delta_E", "delta_nu", "delta_b"):
+        table = text.split("## Figs. 6–11")[1].split("## Figures")[0]
+        assert code not in table
+    saved = json.loads((out / "report.json").read_text())
+    assert saved["failed_cases"] == [] and saved["step_threshold"] == STEP_THRESHOLD
     assert 0 < rep["default_relative_error"]["u2"] < 1
 
 
-def test_trend_helper_reads_direction():
-    assert trend([1, 2, 3, 4], [4, 3, 2, 1])["sign"] == -1
-    assert trend([1, 2, 3, 4], [1, 2, 3, 5])["sign"] == 1
-    assert trend([1, 2], [1, 2])["sign"] == 0          # too few points to say
-    t = {"nu_F": {"values": [0.1, 1, 10], "rel_u2": [0.3, 0.2, 0.1], "rel_u3": [0.3, None, 0.1]}}
-    (c,) = check_claims(t)
-    assert c["u2"]["sign"] == -1
-    assert c["u3"]["n"] == 2 and c["u3"]["sign"] == 0    # a failed point leaves too few
-    assert not c["borne_out"]
+# ------------------------------------------------------------------ the trend judgement
+X = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+
+
+def test_monotone_sequences():
+    down = judge_trend(X, [6, 5, 4, 3, 2, 1], -1)
+    assert down["verdict"] == "yes" and down["steps"] == [-1] * 5
+    assert down["segments"] == [dict(lo=1.0, hi=6.0, direction="down", ratio=pytest.approx(1 / 6))]
+    assert down["holds"] == [[1.0, 6.0]] and down["flat"] == down["reversed"] == []
+    assert judge_trend(X, [6, 5, 4, 3, 2, 1], +1)["verdict"] == "no"
+    up = judge_trend(X, [1, 2, 3, 4, 5, 7], +1)
+    assert up["verdict"] == "yes" and up["ratio"] == pytest.approx(7)
+
+
+def test_flat_tail_is_partly():
+    """Fig. 6's shape: down, then flat from some point on."""
+    e = [1.0, 0.5, 0.1, 0.0131, 0.01310002, 0.0131]
+    t = judge_trend(X, e, -1)
+    assert t["verdict"] == "partly" and t["steps"] == [-1, -1, -1, 0, 0]
+    assert t["holds"] == [[1.0, 4.0]] and t["flat"] == [[4.0, 6.0]] and t["reversed"] == []
+    assert [s["direction"] for s in t["segments"]] == ["down", "flat"]
+
+
+def test_reversal_at_the_end_is_partly():
+    """Fig. 9's u2 shape: down, then up over the last steps."""
+    t = judge_trend(X, [0.3, 0.2, 0.1, 0.05, 0.06, 0.08], -1)
+    assert t["verdict"] == "partly"
+    assert t["holds"] == [[1.0, 4.0]] and t["reversed"] == [[4.0, 6.0]] and t["flat"] == []
+    assert t["segments"][-1] == dict(lo=4.0, hi=6.0, direction="up", ratio=pytest.approx(1.6))
+
+
+def test_noise_below_the_threshold_is_flat():
+    e = [0.1, 0.1004, 0.0997, 0.1003, 0.0998, 0.1002]      # steps < 1 %, no net change
+    t = judge_trend(X, e, -1)
+    assert t["steps"] == [0] * 5 and t["verdict"] == "no" and t["flat"] == [[1.0, 6.0]]
+    # just above / below the threshold
+    assert step_classes([1.0, 1.0 + 1.02 * STEP_THRESHOLD]).tolist() == [1]
+    assert step_classes([1.0, 1.0 + 0.98 * STEP_THRESHOLD]).tolist() == [0]
+    # a slow drift of sub-threshold steps adding up beyond the threshold is a move
+    assert step_classes([1.0, 0.995, 0.99, 0.985, 0.98]).tolist() == [-1] * 4
+    # a larger threshold flattens more
+    e = [1, 0.97, 0.95, 0.93, 0.92, 0.92]                      # 8 % in all
+    assert judge_trend(X, e, -1, threshold=0.1)["verdict"] == "no"
+    assert judge_trend(X, e, -1)["flat"] == [[5.0, 6.0]]
+
+
+def test_trend_input_handling():
+    t = judge_trend([3, 1, 2, 4], [1, 3, 2, 0.5], -1)          # sorted by the parameter
+    assert t["x"] == [1, 2, 3, 4] and t["verdict"] == "yes"
+    t = judge_trend([1, 2, 3, 4], [3, None, float("nan"), 1], -1)   # failed points left out
+    assert t["n"] == 2 and t["verdict"] == "n/a" and t["ratio"] is None
+    assert judge_trend([1, 2], [1, 2], +1)["verdict"] == "n/a"   # too few points to say
+
+
+def test_check_claims_combines_both_errors():
+    x = [0.1, 0.3, 1, 3, 10]
+    tables = {"nu_F": {"values": x, "rel_u2": [0.9, 0.5, 0.1, 0.02, 0.02],
+                       "rel_u3": [0.8, 0.4, 0.2, 0.1, 0.05]}}
+    (c,) = check_claims(tables)
+    assert c["u2"]["verdict"] == "partly" and c["u3"]["verdict"] == "yes"
+    assert c["verdict"] == "partly" and c["holds_both"] == [[0.1, 3.0]]
+    assert c["summary"] == "holds for ν_F 0.1–3; u² flat for ν_F 3–10"
+    tables["nu_F"]["rel_u3"] = [0.8, 0.4, 0.2, 0.1, 0.1]
+    (c,) = check_claims(tables)
+    assert c["summary"] == "holds for ν_F 0.1–3; u² and u³ flat for ν_F 3–10"
+    tables["nu_F"]["rel_u2"] = [0.02, 0.05, 0.1, 0.5, 0.9]     # u2 the other way throughout
+    (c,) = check_claims(tables)
+    assert c["verdict"] == "partly" and c["holds_both"] == []
+    assert "u³ holds for ν_F 0.1–3" in c["summary"] and "u² goes up for ν_F 0.1–10" in c["summary"]
+    tables["nu_F"]["rel_u3"] = [0.02, 0.05, 0.1, 0.5, 0.9]
+    (c,) = check_claims(tables)
+    assert c["verdict"] == "no"
+    tables["nu_F"] = {"values": x, "rel_u2": [0.5, 0.4, 0.3, 0.2, 0.1],
+                      "rel_u3": [0.5, None, None, None, 0.1]}
+    (c,) = check_claims(tables)
+    assert c["verdict"] == "n/a" and c["summary"] == "too few successful points to judge"
 
 
 def test_compare_json_at_coarse_grid(capsys):

@@ -1,19 +1,32 @@
 """Publication figures of results and parameter sweeps (matplotlib, headless).
 
 Every figure is saved twice, as PNG (``DPI`` = 150 dots per inch, exact pixel size
-``FIGSIZE_* × DPI``) and as vector PDF (TrueType fonts embedded), each atomically through
+``FIGSIZE_* x DPI``) and as vector PDF (TrueType fonts embedded), each atomically through
 :func:`shellfriction.io.atomic_path`. A ``path`` argument is the file name without suffix (a
-``.png`` / ``.pdf`` suffix is stripped), and every function returns the written paths
-``[png, pdf]``.
+``.png`` / ``.pdf`` suffix is stripped), and every ``plot_*`` function returns the written paths
+``[png, pdf]``. The ``*_figure`` functions build the same figure and return the
+:class:`matplotlib.figure.Figure` unsaved (for notebooks and tests); the ``*_caption`` functions
+return the caption text of each figure (plain Unicode, as used in the paper report).
 
 Figures are built with :class:`matplotlib.figure.Figure` directly (Agg for PNG, the PDF backend
-for PDF), never through ``pyplot``: nothing is registered in pyplot's figure manager (so nothing
-stays open and nothing needs closing), no GUI backend is ever touched, and the process-wide
-backend is left alone — this works on a headless machine and inside a notebook alike. The style
-(:data:`STYLE`) is applied with ``matplotlib.rc_context`` only while a figure is built and saved.
+for PDF), never through ``pyplot``: nothing is registered in pyplot's figure manager, no GUI
+backend is touched and the process-wide backend is left alone. The style (:data:`STYLE`) is
+applied with ``matplotlib.rc_context`` while a figure is built and saved; the layout is
+matplotlib's constrained layout, so labels, legends and captions stay inside the frame.
 
-matplotlib is the optional extra ``shellfriction[plot]``; it is imported when a function is
-called.
+Conventions (one for all figures):
+
+* parameters are written as symbols, from the one table :data:`PARAMS` (key -> symbol, unit,
+  axis scale, name): nu_F is :math:`\\nu_F`, delta_tau is :math:`\\delta\\tau`, and so on;
+* axis scale of a swept parameter: logarithmic for the parameters the paper sweeps by constant
+  factors (nu_F, delta_h, delta_E; also moduli, thicknesses, epsilon, grid sizes), linear for
+  those swept in equal steps (delta_tau, delta_nu, delta_b; also Poisson's ratios, lengths of the
+  profile, tractions); relative errors on a logarithmic axis when all are positive;
+* the paper's default case (:class:`~shellfriction.config.Case` ``()``) is a dotted vertical line
+  on every sweep;
+* contact states: Model A (shell) "bonded" / "limiting equilibrium" (Hypothesis 1 strict /
+  equality), Model B (two-body) "stick" / "slip" (|s| < eps / |s| >= eps for the relative slip s),
+  see :data:`STATE_LABELS`.
 
 Notation: x² = θ (rad) is the angular coordinate along the contact curve, x³ (m) the distance
 along its outward normal; u² (rad) is the contravariant tangential displacement, u³ (m) the
@@ -24,30 +37,35 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from .io import atomic_path, package_version
 
-__all__ = ["DPI", "STYLE", "FIGSIZE_FIELDS", "FIGSIZE_CONTACT", "FIGSIZE_SWEEP", "plot_fields",
-           "plot_contact", "plot_sweep", "plot_result"]
+__all__ = ["DPI", "STYLE", "FIGSIZE_FIELDS", "FIGSIZE_CONTACT", "FIGSIZE_CONTACT_B",
+           "FIGSIZE_SWEEP", "PARAMS", "Param", "STATE_LABELS", "END_ZONE", "RE_FORMULA",
+           "param_label", "paper_default", "scale_note", "fields_figure", "contact_figure",
+           "sweep_figure", "plot_fields", "plot_contact", "plot_sweep", "plot_result",
+           "fields_caption", "contact_caption", "sweep_caption"]
 
 DPI = 150
 #: figure sizes in inches (width, height); PNG pixel size = round(size * DPI)
 FIGSIZE_FIELDS = (6.4, 6.4)
-FIGSIZE_CONTACT = (6.4, 5.0)
-FIGSIZE_SWEEP = (6.4, 4.0)
+FIGSIZE_CONTACT = (6.4, 6.4)        # Model A: u2, u3, end-zone zoom
+FIGSIZE_CONTACT_B = (6.4, 7.8)      # Model B: u2, u3, slip, end-zone zoom
+FIGSIZE_SWEEP = (6.4, 4.6)
 
 STYLE = {
     "font.size": 9,
-    "axes.titlesize": 10,
+    "axes.titlesize": 9.5,
     "axes.labelsize": 9,
     "xtick.labelsize": 8,
     "ytick.labelsize": 8,
     "legend.fontsize": 8,
     "figure.titlesize": 10,
     "lines.linewidth": 1.3,
-    "lines.markersize": 3.5,
+    "lines.markersize": 3.0,
     "axes.linewidth": 0.8,
     "pdf.fonttype": 42,       # embed TrueType: text stays text in the PDF
     "ps.fonttype": 42,
@@ -55,13 +73,133 @@ STYLE = {
     "image.cmap": "viridis",
 }
 
-_SHADE = "#f4a582"            # limiting-equilibrium shading
+
+class Param(NamedTuple):
+    """How a case key is written on a figure: mathtext symbol, plain-text (Unicode) symbol,
+    unit ("" = dimensionless), axis scale ("log" / "linear"), name, and for a ratio its
+    definition (mathtext)."""
+
+    symbol: str
+    text: str
+    unit: str
+    scale: str
+    name: str
+    definition: str = ""
+    text_definition: str = ""
+
+
+#: the one table of parameter symbols, units and axis scales (see the module docstring)
+PARAMS: dict[str, Param] = {
+    "nu_F": Param(r"$\nu_F$", "ν_F", "", "log", "coefficient of friction"),
+    "delta_tau": Param(r"$\delta\tau$", "δτ", "", "linear", "traction ratio",
+                       r"$\tau_{\max}/\tau_0$", "τ_max/τ₀"),
+    "delta_h": Param(r"$\delta h$", "δh", "", "log", "relative thickness", r"$h/L$", "h/L"),
+    "delta_E": Param(r"$\delta E$", "δE", "", "log", "relative Young's modulus",
+                     r"$E/\bar{E}$", "E/Ē"),
+    "delta_nu": Param(r"$\delta\nu$", "δν", "", "linear", "relative Poisson's ratio",
+                      r"$\nu/\bar{\nu}$", "ν/ν̄"),
+    "delta_b": Param(r"$\delta b$", "δb", "", "linear", "aspect ratio of the profile",
+                     r"$b/a$", "b/a"),
+    "a": Param(r"$a$", "a", "m", "linear", "horizontal radius of the profile"),
+    "b": Param(r"$b$", "b", "m", "linear", "vertical radius of the profile"),
+    "L": Param(r"$L$", "L", "m", "linear", "foundation depth"),
+    "E_bar": Param(r"$\bar{E}$", "Ē", "Pa", "log", "Young's modulus of the foundation"),
+    "nu_bar": Param(r"$\bar{\nu}$", "ν̄", "", "linear", "Poisson's ratio of the foundation"),
+    "E": Param(r"$E$", "E", "Pa", "log", "Young's modulus of the body"),
+    "nu": Param(r"$\nu$", "ν", "", "linear", "Poisson's ratio of the body"),
+    "h": Param(r"$h$", "h", "m", "log", "thickness of the body"),
+    "tau_0": Param(r"$\tau_0$", "τ₀", "N/m²", "linear", r"end traction at $x^2 = -\pi/2$"),
+    "tau_max": Param(r"$\tau_{\max}$", "τ_max", "N/m²", "linear",
+                     r"end traction at $x^2 = +\pi/2$"),
+    "f0_3": Param(r"$f_0^3$", "f₀³", "N/m³", "linear", "normal body force on the shell"),
+    "epsilon": Param(r"$\varepsilon$", "ε", "m", "log", "Kikuchi–Oden regularisation"),
+    "condition_1_tol": Param(r"$\mathrm{tol}_1$", "tol₁", "", "log",
+                             "Condition 1 bound on $hH$"),
+    "length": Param(r"$\ell$", "ℓ", "m", "linear", r"length along $x^1$ (3D)"),
+    "a_end": Param(r"$a_{\mathrm{end}}$", "a_end", "m", "linear",
+                   r"horizontal semi-axis at $x^1 = +\ell/2$ (3D limb)"),
+    "b_end": Param(r"$b_{\mathrm{end}}$", "b_end", "m", "linear",
+                   r"vertical semi-axis at $x^1 = +\ell/2$ (3D limb)"),
+    "bulge": Param(r"$\beta$", "β", "", "linear", "relative bulge at mid-length (3D limb)"),
+    "tau_axial": Param(r"$\tau_1$", "τ₁", "N/m²", "linear", "axial end traction (3D)"),
+    "dim": Param(r"$d$", "d", "", "linear", "dimension"),
+    "N1": Param(r"$N_1$", "N1", "", "log", r"grid points along $x^1$ (3D)"),
+    "N2": Param(r"$N_2$", "N2", "", "log", r"grid points along $x^2$"),
+    "N3": Param(r"$N_3$", "N3", "", "log", r"grid points along $x^3$ (foundation)"),
+    "N3_body": Param(r"$N_3^{\mathrm{body}}$", "N3_body", "", "log",
+                     r"grid points across the body"),
+}
+
+#: the six parameters of the paper's Figs. 6-11
+PAPER_PARAMS = ("nu_F", "delta_tau", "delta_h", "delta_E", "delta_nu", "delta_b")
+
+#: contact-state names (state 0, state 1) of each model
+STATE_LABELS = {"shell": ("bonded", "limiting equilibrium"), "two-body": ("stick", "slip")}
+
+#: a state-1 zone whose nearest node lies within this distance (rad) of an end of the contact
+#: curve, and which is narrower than ``END_ZONE_READABLE`` rad, gets a zoom panel
+END_ZONE = 0.03
+END_ZONE_READABLE = 0.1
+#: smallest width (rad) of a zoom panel; it also shows at least 4.5 grid steps
+ZOOM_MIN_WIDTH = 0.06
+
+#: the paper's relative error (section 3.2), as drawn on the sweep figures
+RE_FORMULA = (r"$\mathrm{RE}(u^i) = \sqrt{\sum_{k,l}\,(u^i_A - u^i_B)^2}\ /\ "
+              r"\sqrt{\sum_{k,l}\,[(u^i_A)^2 + (u^i_B)^2]}$")
+RE_TEXT = ("RE(uⁱ) = √(Σ_{k,l} (uⁱ_A − uⁱ_B)²) / √(Σ_{k,l} [(uⁱ_A)² + (uⁱ_B)²]), the sums over "
+           "the nodes (x²_k, x³_l) of the common foundation grid, A = Model A (shell), "
+           "B = Model B (two-body)")
+
+_SHADE = "#f4a582"            # state-1 shading
+_C0, _C1 = "C0", "C3"         # state-0 / state-1 colours
 _MODEL_LABEL = {"shell": "Model A (shell)", "two-body": "Model B (two-body)"}
-_PARAM_UNITS = {"a": "m", "b": "m", "L": "m", "h": "m", "E": "Pa", "E_bar": "Pa",
-                "tau_0": "N/m²", "tau_max": "N/m²", "f0_3": "N/m³", "epsilon": "m",
-                "nu": "–", "nu_bar": "–", "nu_F": "–", "N2": "–", "N3": "–", "N3_body": "–",
-                "delta_tau": "–", "delta_b": "–", "delta_h": "–", "delta_E": "–",
-                "delta_nu": "–"}
+
+
+def param_label(key: str, *, with_name: bool = True) -> str:
+    """Axis label of a case key: name, symbol (and definition for a ratio), unit in
+    parentheses if it has one, e.g. "coefficient of friction $\\nu_F$" or
+    "traction ratio $\\delta\\tau = \\tau_{\\max}/\\tau_0$". Unknown keys are shown verbatim."""
+    p = PARAMS.get(key)
+    if p is None:
+        return key
+    sym = p.symbol if not p.definition else f"{p.symbol[:-1]} = {p.definition[1:]}"
+    out = f"{p.name} {sym}" if with_name else sym
+    return f"{out} ({p.unit})" if p.unit else out
+
+
+def paper_default(key: str) -> float | None:
+    """The value of ``key`` in the paper's default case (``Case()``; a δ key as its ratio)."""
+    from .config import DELTA_KEYS, Case
+
+    c = Case()
+    if key in DELTA_KEYS:
+        return float(c.delta(key))
+    v = getattr(c, key, None)
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
+
+
+def scale_note() -> str:
+    """The stated axis-scale convention of the sweep figures (mathtext)."""
+    log = ", ".join(PARAMS[k].symbol for k in PAPER_PARAMS if PARAMS[k].scale == "log")
+    lin = ", ".join(PARAMS[k].symbol for k in PAPER_PARAMS if PARAMS[k].scale != "log")
+    return (f"scales: logarithmic for {log} (swept by factors), linear for {lin} (equal steps); "
+            "errors logarithmic")
+
+
+def _log_ticks(axis, values):
+    """Plain-number ticks (0.05, 0.1, 0.2, ...) on a logarithmic axis, denser when the data
+    span less than a decade."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v) & (v > 0)]
+    decades = math.log10(v.max() / v.min()) if v.size >= 2 else 0.0
+    subs = ((1.0,) if decades > 3 else (1.0, 2.0, 5.0) if decades > 1.2
+            else (1.0, 2.0, 3.0, 5.0) if decades > 0.5
+            else (1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0))
+    axis.set_major_locator(LogLocator(base=10.0, subs=subs))
+    axis.set_major_formatter(FuncFormatter(lambda x, _: f"{x:g}"))
+    axis.set_minor_formatter(NullFormatter())
 
 
 def _mpl():
@@ -99,8 +237,18 @@ def _save(fig, path) -> list[Path]:
     return [png, pdf]
 
 
+def _styled(build, path, *args, **kw) -> list[Path]:
+    matplotlib, _ = _mpl()
+    with matplotlib.rc_context(STYLE):
+        return _save(build(*args, **kw), path)
+
+
 def _model_label(result) -> str:
     return _MODEL_LABEL.get(result.model, str(result.model))
+
+
+def _states(result) -> tuple[str, str]:
+    return STATE_LABELS.get(result.model, ("bonded", "limiting equilibrium"))
 
 
 def _norm_and_cmap(arrays):
@@ -130,11 +278,8 @@ def _pi_ticks(ax, x):
 
 
 # ========================================================================== field on section
-def plot_fields(result, path) -> list[Path]:
-    """u² (rad) and u³ (m) of the foundation over the physical cross-section (y, z), one panel
-    and one colourbar each (Gouraud-shaded on the nodes); for Model B the overlying body's v²,
-    v³ are drawn on the same panels (outside the contact curve) with the same colour scale.
-    The contact curve is drawn in black. Returns ``[png, pdf]``."""
+def fields_figure(result, title: str | None = None):
+    """The figure of :func:`plot_fields`, unsaved."""
     matplotlib, _ = _mpl()
     body = result.body
     with matplotlib.rc_context(STYLE):
@@ -151,84 +296,70 @@ def plot_fields(result, path) -> list[Path]:
             if body is not None:
                 BX = np.asarray(body["X"])
                 ax.pcolormesh(BX[0], BX[1], fields[1], shading="gouraud", norm=norm, cmap=cmap)
-                label = f"$u^{idx}$ (foundation), $v^{idx}$ (body)  [{unit}]"
-                title = f"{what} displacement: foundation and body"
+                label = f"$u^{idx}$ (foundation), $v^{idx}$ (body) ({unit})"
+                ttl = f"{what} displacement $u^{idx}$, $v^{idx}$ of foundation and body"
             else:
-                label = f"$u^{idx}$  [{unit}]"
-                title = f"{what} displacement $u^{idx}$ of the foundation"
+                label = f"$u^{idx}$ ({unit})"
+                ttl = f"{what} displacement $u^{idx}$ of the foundation"
             ax.plot(Y[:, -1], Z[:, -1], color="k", lw=0.7)
             cb = fig.colorbar(mesh, ax=ax, shrink=0.9, pad=0.02)
             cb.set_label(label)
             cb.formatter.set_powerlimits((-2, 3))
             cb.update_ticks()
             ax.set_aspect("equal")
-            ax.set_title(title)
+            ax.set_title(ttl)
             ax.set_ylabel("$z$ (m)")
         axes[-1].set_xlabel("$y$ (m)")
-        fig.suptitle(f"{_model_label(result)}: displacement on the cross-section "
-                     "($x^2 = \\theta$ along the contact curve)")
-        return _save(fig, path)
+        fig.suptitle(title or f"{_model_label(result)}: displacement on the cross-section")
+        return fig
+
+
+def plot_fields(result, path, title: str | None = None) -> list[Path]:
+    """u² (rad) and u³ (m) of the foundation over the physical cross-section (y, z), one panel
+    and one colourbar each (Gouraud-shaded on the nodes); for Model B the overlying body's v²,
+    v³ are drawn on the same panels (outside the contact curve) with the same colour scale.
+    The contact curve is drawn in black. Returns ``[png, pdf]``."""
+    return _styled(fields_figure, path, result, title)
+
+
+def fields_caption(result) -> str:
+    """Caption of the fields figure (plain text)."""
+    g = f"grid N2 × N3 = {result.N2} × {result.N3}"
+    body = ("; the overlying body's v², v³ (the band outside the contact curve, "
+            f"{len(result.body['x3'])} nodes across) share each panel's colour scale"
+            if result.body is not None else "")
+    return (f"{_model_label(result)}, {g}: the foundation's tangential displacement u² (rad, "
+            "contravariant, top) and normal displacement u³ (m, along the outward normal, "
+            "bottom) over the physical cross-section (y, z) (m); the contact curve x³ = 0 in "
+            f"black{body}. Signed fields on a symmetric blue–red scale, one-signed ones on "
+            "viridis.")
 
 
 # ============================================================================ contact curve
-def _spans(x2, intervals):
-    """Shaded extent of each limiting interval: its nodes ± half a grid step (clipped)."""
-    x2 = np.asarray(x2, float)
-    half = 0.5 * float(np.median(np.diff(x2))) if len(x2) > 1 else 0.0
-    lo, hi = float(x2.min()), float(x2.max())
-    return [(max(a - half, lo), min(b + half, hi)) for a, b in intervals]
+def contact_figure(result, title: str | None = None):
+    """The figure of :func:`plot_contact`, unsaved (built in :mod:`shellfriction.contactplot`)."""
+    from .contactplot import contact_figure as build
+
+    return build(result, title)
 
 
-def plot_contact(result, path) -> list[Path]:
-    """u² (rad) and u³ (m) along the contact curve against x² = θ (two stacked axes), the
-    limiting-equilibrium intervals (``result.limiting_intervals()``, each node ± half a grid
-    step) shaded; the bonded (unconstrained) solution dashed if ``u_bonded`` is present and, for
-    Model B, the body's trace v², v³ at x³ = 0 dotted. Returns ``[png, pdf]``."""
-    matplotlib, _ = _mpl()
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
+def contact_caption(result) -> str:
+    """Caption of the contact figure (plain text, with this result's numbers)."""
+    from .contactplot import contact_caption as caption
 
-    c = result.contact
-    x2 = np.asarray(c["x2"], float)
-    state = np.asarray(c["state"])
-    spans = _spans(x2, result.limiting_intervals())
-    with matplotlib.rc_context(STYLE):
-        fig = _new_figure(FIGSIZE_CONTACT)
-        axes = fig.subplots(2, 1, sharex=True)
-        for ax, (k, idx, unit) in zip(axes, [(0, "2", "rad"), (1, "3", "m")]):
-            for a, b in spans:
-                ax.axvspan(a, b, color=_SHADE, alpha=0.45, lw=0, zorder=0)
-            ax.axhline(0.0, color="0.6", lw=0.6, zorder=1)
-            y = np.asarray(c[f"u{idx}"], float)
-            ax.plot(x2, y, color="C0", zorder=3)
-            ax.plot(x2[state == 0], y[state == 0], "o", color="C0", mfc="white", zorder=4)
-            ax.plot(x2[state == 1], y[state == 1], "o", color="C3", zorder=4)
-            if result.u_bonded is not None:
-                ax.plot(result.x2, np.asarray(result.u_bonded[k])[:, -1], "--", color="0.25",
-                        lw=1.0, zorder=2)
-            if result.body is not None:
-                ax.plot(result.x2, np.asarray(result.body["v"][k])[:, 0], ":", color="C2",
-                        lw=1.4, zorder=2)
-            ax.set_ylabel(f"$u^{idx}$ ({unit})")
-            ax.yaxis.get_major_formatter().set_powerlimits((-2, 3))
-            ax.set_xlim(x2.min(), x2.max())
-        axes[-1].set_xlabel("$x^2 = \\theta$ (rad)")
-        _pi_ticks(axes[-1], x2)
-        handles = [
-            Line2D([], [], color="C0", label="solution on $x^3 = 0$"),
-            Line2D([], [], ls="none", marker="o", color="C0", mfc="white", label="bonded"),
-            Line2D([], [], ls="none", marker="o", color="C3", label="limiting equilibrium"),
-            Patch(facecolor=_SHADE, alpha=0.45, label="limiting-equilibrium interval"),
-        ]
-        if result.u_bonded is not None:
-            handles.append(Line2D([], [], ls="--", color="0.25", lw=1.0,
-                                  label="bonded solution (no friction limit)"))
-        if result.body is not None:
-            handles.append(Line2D([], [], ls=":", color="C2", lw=1.4,
-                                  label="body trace $v^2, v^3$"))
-        fig.legend(handles=handles, loc="outside lower center", ncols=3, frameon=False)
-        fig.suptitle(f"{_model_label(result)}: displacement along the contact curve")
-        return _save(fig, path)
+    return caption(result)
+
+
+def plot_contact(result, path, title: str | None = None) -> list[Path]:
+    """u² (rad) and u³ (m) along the contact curve against x² = θ, each drawn in the state-0
+    colour with the state-1 runs (Model A: limiting equilibrium, Model B: slip) over-drawn in
+    red and shaded (each node ± half a grid step); Model A's fully bonded (unconstrained)
+    solution dashed; for Model B a third panel with the relative slip |s| (log axis) against
+    eps. State-1 zones within :data:`END_ZONE` rad of an end get zoom panels with every node
+    marked. The body's trace v², v³ of Model B is not drawn (it differs from u², u³ by the
+    slip, invisible at this scale; :func:`contact_caption` states by how much).
+    Returns ``[png, pdf]``."""
+    return _styled(contact_figure, path, result, title)
 
 
 # ==================================================================================== sweeps
@@ -270,54 +401,97 @@ def _sweep_columns(table, param):
             *(np.array([_to_float(v) for v in col]) for col in cols))
 
 
-def plot_sweep(table, path, param: str, log: bool = False, *, logy="auto",
-               xlabel: str | None = None, title: str | None = None) -> list[Path]:
-    """Relative errors in u² and u³ against a swept parameter.
-
-    ``table``: ``{"values": [...], "rel_u2": [...], "rel_u3": [...]}`` (the x column may also be
-    named ``value`` or after ``param``), or a list of such row dicts, or a DataFrame. Entries
-    that are None, NaN or not numbers (failed runs) are skipped, per curve. ``log``: logarithmic
-    x axis (non-positive values skipped). ``logy``: True / False / "auto" (logarithmic when the
-    positive errors span more than one decade; then zero errors are skipped). Returns
-    ``[png, pdf]``.
-    """
+def sweep_figure(table, param: str, log: bool | None = None, *, logy="auto",
+                 xlabel: str | None = None, title: str | None = None):
+    """The figure of :func:`plot_sweep`, unsaved."""
     matplotlib, _ = _mpl()
     x, e2, e3 = _sweep_columns(table, param)
+    p = PARAMS.get(param)
+    if log is None:
+        log = p is not None and p.scale == "log"
     ok_x = np.isfinite(x) & ((x > 0) if log else True)
-    series = [(e2, "$u^2$", "o-", "C0"), (e3, "$u^3$", "s-", "C3")]
+    series = [(e2, "2", "tangential", "o-", _C0), (e3, "3", "normal", "s-", _C1)]
     if logy == "auto":
-        pos = np.concatenate([e[ok_x & np.isfinite(e) & (e > 0)] for e, *_ in series])
-        logy = pos.size >= 2 and pos.max() > 10.0 * pos.min()
+        fin = np.concatenate([e[ok_x & np.isfinite(e)] for e, *_ in series])
+        logy = fin.size >= 1 and bool(np.all(fin > 0))
     with matplotlib.rc_context(STYLE):
         fig = _new_figure(FIGSIZE_SWEEP)
         ax = fig.subplots()
         n_plotted = 0
-        for e, name, fmt, col in series:
+        for e, idx, what, fmt, col in series:
             ok = ok_x & np.isfinite(e) & ((e > 0) if logy else True)
             if ok.any():
                 order = np.argsort(x[ok])
-                ax.plot(x[ok][order], e[ok][order], fmt, color=col,
-                        label=f"relative error in {name}")
+                ax.plot(x[ok][order], e[ok][order], fmt, color=col, ms=3.5, mfc="white",
+                        mew=1.0, label=f"RE($u^{idx}$), {what}")
                 n_plotted += 1
+        default = paper_default(param)
+        xs = x[ok_x]
+        if default is not None and xs.size and xs.min() <= default <= xs.max():
+            sym = p.symbol if p is not None else param
+            ax.axvline(default, color="0.35", ls=":", lw=1.1, zorder=1,
+                       label=f"paper's default case, {sym} = {default:g}")
         if log:
             ax.set_xscale("log")
+            _log_ticks(ax.xaxis, xs)
         if logy:
             ax.set_yscale("log")
+            _log_ticks(ax.yaxis, np.concatenate([e[np.isfinite(e) & (e > 0)] for e, *_ in series]))
         if n_plotted:
-            ax.legend(frameon=False)
+            ax.legend(loc="best", framealpha=0.9, edgecolor="0.8")
         else:
             ax.text(0.5, 0.5, "no successful runs to show", transform=ax.transAxes,
                     ha="center", va="center", color="0.4")
-        unit = _PARAM_UNITS.get(param)
-        ax.set_xlabel(xlabel or (f"{param} ({unit})" if unit else param))
-        ax.set_ylabel("relative error (–)")
+        ax.set_xlabel(xlabel or param_label(param))
+        ax.set_ylabel("relative error RE (Model A vs Model B)")
         ax.grid(True, which="major", color="0.9", lw=0.6)
         n_fail = int(np.sum(~ok_x | (~np.isfinite(e2) & ~np.isfinite(e3))))
-        ttl = title or f"Sweep over {param}"
+        name = (f"the {param_label(param)}" if p is not None and not p.unit
+                else param_label(param))
+        ttl = title or f"Relative error against {name}"
         if n_fail:
-            ttl += f"  ({n_fail} of {len(x)} runs missing or failed)"
+            ttl += f"\n({n_fail} of {len(x)} runs missing or failed, not shown)"
         ax.set_title(ttl)
-        return _save(fig, path)
+        fig.supxlabel(RE_FORMULA + ", sums over the nodes $(x^2_k, x^3_l)$ of the foundation "
+                      "grid;\nA: shell model, B: two-body model; dotted: the paper's default "
+                      "case;\n" + scale_note(), fontsize=7.5, color="0.25")
+        return fig
+
+
+def plot_sweep(table, path, param: str, log: bool | None = None, *, logy="auto",
+               xlabel: str | None = None, title: str | None = None) -> list[Path]:
+    """Relative errors RE(u²), RE(u³) (the paper's metric, written on the figure) against a
+    swept parameter, labelled by its symbol (:data:`PARAMS`), with the paper's default case as
+    a dotted vertical line when it lies in the swept range.
+
+    ``table``: ``{"values": [...], "rel_u2": [...], "rel_u3": [...]}`` (the x column may also be
+    named ``value`` or after ``param``), or a list of such row dicts, or a DataFrame. Entries
+    that are None, NaN or not numbers (failed runs) are skipped, per curve. ``log``: logarithmic
+    x axis (non-positive values skipped); None (default) takes the scale of :data:`PARAMS`.
+    ``logy``: True / False / "auto" (logarithmic when every shown error is positive). Returns
+    ``[png, pdf]``.
+    """
+    return _styled(sweep_figure, path, table, param, log, logy=logy, xlabel=xlabel,
+                   title=title)
+
+
+def sweep_caption(param: str) -> str:
+    """Caption of a sweep figure (plain text)."""
+    p = PARAMS.get(param)
+    sym = p.text if p is not None else param
+    what = f"the {p.name} {sym}" if p is not None else param
+    if p is not None and p.text_definition:
+        what += f" = {p.text_definition}"
+    scale = "logarithmic" if p is not None and p.scale == "log" else "linear"
+    default = paper_default(param)
+    dft = f" (dotted line, {sym} = {default:g})" if default is not None else ""
+    logs = ", ".join(PARAMS[k].text for k in PAPER_PARAMS if PARAMS[k].scale == "log")
+    lins = ", ".join(PARAMS[k].text for k in PAPER_PARAMS if PARAMS[k].scale != "log")
+    return (f"Relative error of the foundation displacement between Model A and Model B, "
+            f"{RE_TEXT}, for u² (tangential) and u³ (normal), against {what}; every other "
+            f"parameter at the paper's default case{dft}. {sym} on a {scale} axis (the "
+            f"convention: logarithmic for {logs}, swept by constant factors; linear for {lins}, "
+            "swept in equal steps); the relative errors on a logarithmic axis.")
 
 
 # ==================================================================================== bundle
