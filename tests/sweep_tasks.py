@@ -36,3 +36,34 @@ def interrupt_task(case):
     if case.nu_F == 3:
         raise KeyboardInterrupt
     return {"nu_F": case.nu_F}
+
+
+def fake_result(case):
+    """A result with relative errors, without solving anything."""
+    return {"nu_F": case.nu_F, "relative_error": {"u2": 1e-3 * case.nu_F, "u3": 2e-3}}
+
+
+def sleepy_task(marker_dir, case):
+    """Write ``pid_<pid>`` in ``marker_dir``; sleep a minute for nu_F > 1 (a case to interrupt)."""
+    import time
+
+    Path(marker_dir, f"pid_{os.getpid()}").touch()
+    if case.nu_F > 1:
+        time.sleep(60)
+    return fake_result(case)
+
+
+def crashing_task(case):
+    """The worker process is killed (as by the out-of-memory killer) for nu_F == 2."""
+    import signal
+    import time
+
+    if case.nu_F == 2:
+        time.sleep(0.3)
+        os.kill(os.getpid(), signal.SIGKILL)
+    return fake_result(case)
+
+
+def memory_task(case, check_memory=True):
+    """Reports the check_memory keyword it was given."""
+    return {"check_memory": check_memory}

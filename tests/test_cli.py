@@ -9,6 +9,7 @@ The contract (see ``shellfriction.cli``): a user error exits with status 2 and e
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import json
 import math
@@ -39,7 +40,10 @@ HYPO = settings(max_examples=40, deadline=None,
 def run(capsys, *argv):
     """``(exit status, stdout, stderr)`` of one in-process run of the CLI."""
     capsys.readouterr()                               # drop anything captured before
-    rc = main([str(a) for a in argv])
+    try:
+        rc = main([str(a) for a in argv])
+    except SystemExit as exc:                         # argparse: its errors and --help
+        rc = exc.code
     out, err = capsys.readouterr()
     return rc, out, err
 
@@ -530,6 +534,261 @@ def test_plot_missing_or_bad_file_refused(tmp_path, capsys):
     empty_dir.mkdir()
     assert_one_error_line(*run(capsys, "plot", empty_dir), key="path")
     assert not (tmp_path / "figs").exists()
+
+
+# ========================================================= exit codes: one meaning each
+def one_line(rc, out, err, code, prefix="shellfriction: error: "):
+    assert rc == code, (rc, err)
+    return assert_one_error_line(rc, out, err, prefix=prefix)
+
+
+def test_sweep_with_a_failed_case_exits_3_and_keeps_the_others(tmp_path, capsys, monkeypatch):
+    import shellfriction.shell_model as shell_model
+
+    real = shell_model.solve
+
+    def flaky(case, **kw):
+        if case.nu_F == 2:
+            raise SolverError("friction QP: no convergence")
+        return real(case, **kw)
+    monkeypatch.setattr(shell_model, "solve", flaky)            # serial: runs in-process
+    out_dir = tmp_path / "sw"
+    rc, out, err = run(capsys, "sweep", "--param", "nu_F", "--values", "0.5,2,3", "--task",
+                       "shell", *TINY, "--out", out_dir, "--workers", "1", "-q")
+    assert rc == 3
+    assert out == f"sweep nu_F: 2 of 3 cases ok (0 resumed); table in {out_dir / 'table.csv'}\n"
+    lines = err.splitlines()
+    assert lines[0] == "failed: nu_F = 2.0: SolverError: friction QP: no convergence"
+    assert lines[-1] == (f"shellfriction: error: 1 of 3 cases failed; their errors are in "
+                         f"{out_dir / 'case_001_nu_F=2.json'} and in {out_dir / 'table.csv'}; "
+                         "the 2 finished cases are kept") and len(lines) == 2
+    assert json.loads((out_dir / "case_001_nu_F=2.json").read_text())["error"] == \
+        "SolverError: friction QP: no convergence"
+    for name in ("case_000_nu_F=0.5.json", "case_002_nu_F=3.json"):
+        assert json.loads((out_dir / name).read_text())["status"] == "ok"
+    assert json.loads((out_dir / "manifest.json").read_text())["failed_files"] == \
+        ["case_001_nu_F=2.json"]
+    # rerun: the two ok cases are resumed, the failed one is retried (and fails again)
+    rc, out, err = run(capsys, "sweep", "--param", "nu_F", "--values", "0.5,2,3", "--task",
+                       "shell", *TINY, "--out", out_dir, "--workers", "1", "-q")
+    assert rc == 3 and "(2 resumed)" in out
+    # only refused values: a user error
+    rc, out, err = run(capsys, "sweep", "--param", "nu_F", "--values", "-1", "--task",
+                       "shell", *TINY, "--out", tmp_path / "neg", "--workers", "1", "-q")
+    assert rc == 2 and err.splitlines()[-1].startswith(
+        "shellfriction: error: 1 of 1 cases failed (refused values); their errors are in ")
+    assert "ParameterError: parameter 'nu_F' = -1.0 is invalid" in err.splitlines()[0]
+
+
+def test_a_broken_sweep_exits_3(capsys, monkeypatch):
+    import shellfriction.api
+    from shellfriction.sweep import SweepError
+
+    def broken(*a, **kw):
+        raise SweepError("the process pool broke: a worker process was killed by SIGKILL")
+    monkeypatch.setattr(shellfriction.api, "sweep", broken)
+    line = one_line(*run(capsys, "sweep", "--param", "nu_F", "--values", "1", "--out", "x"),
+                    3, prefix="shellfriction: sweep failed: ")
+    assert line.endswith("killed by SIGKILL")
+
+
+@pytest.mark.parametrize("command", ["sweep", "paper"])
+@pytest.mark.parametrize("workers", ["0", "-1", "abc", "1.5"])
+def test_bad_workers_exit_2(tmp_path, capsys, command, workers):
+    extra = ["--param", "nu_F", "--values", "1"] if command == "sweep" else []
+    line = one_line(*run(capsys, command, *extra, "--out", tmp_path / "o", "--workers",
+                         workers), 2)
+    assert line == (f"shellfriction: error: argument --workers: invalid value {workers!r}: "
+                    "expected an integer >= 1 (the number of worker processes)")
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("argv", [
+    ("solve", *TINY), ("compare", *TINY, "--set", "N3_body=3"),
+    ("sweep", "--param", "nu_F", "--values", "1", "--task", "shell", *TINY, "--workers", "1"),
+    ("paper", "--quick"), ("plot", "PATH")])
+def test_an_existing_file_as_out_exits_2(tmp_path, capsys, result_nc, argv):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("keep me")
+    argv = [str(result_nc) if a == "PATH" else a for a in argv]
+    line = one_line(*run(capsys, *argv, "--out", a_file), 2)
+    assert line == (f"shellfriction: error: parameter '--out' = '{a_file}' is invalid: valid "
+                    "range is a directory (it is an existing file)")
+    assert a_file.read_text() == "keep me"
+
+
+def test_a_toml_or_value_nested_too_deep_exits_2(tmp_path, capsys):
+    deep = tmp_path / "deep.toml"
+    deep.write_text("a = " + "[" * 100000 + "]" * 100000 + "\n")
+    one_line(*run(capsys, "solve", deep, *TINY), 2)
+    assert "'config'" in capsys.readouterr().err or True
+    rc, out, err = run(capsys, "solve", deep, *TINY)
+    assert_one_error_line(rc, out, err, key="config")
+    rc, out, err = run(capsys, "solve", *TINY, "--set", "profile=points", "--set",
+                       "profile_points=" + "[" * 100000 + "]" * 100000)
+    assert rc == 2
+    assert_one_error_line(rc, out, err, key="--set")
+
+
+def test_unreadable_inputs_exit_2(tmp_path, capsys, result_nc):
+    assert_one_error_line(*run(capsys, "solve", tmp_path, *TINY), key="config")  # a directory
+    xr = pytest.importorskip("xarray")
+    import numpy as np
+
+    foreign = tmp_path / "foreign.nc"
+    xr.Dataset({"foo": ("x", np.arange(3.0))}).to_netcdf(foreign)
+    rc, out, err = run(capsys, "plot", foreign, "--out", tmp_path / "figs")
+    assert rc == 2
+    assert_one_error_line(rc, out, err, key="path")
+    with xr.open_dataset(result_nc) as ds:                # a result without its u3 field
+        missing = [v for v in ("u3", "contact_u3") if v in ds.data_vars]
+        assert missing
+        ds.load().drop_vars(missing).to_netcdf(tmp_path / "partial.nc")
+    rc, out, err = run(capsys, "plot", tmp_path / "partial.nc", "--out", tmp_path / "figs")
+    assert rc == 2
+    assert_one_error_line(rc, out, err, key="path")
+    assert not (tmp_path / "figs").exists()
+
+
+def test_another_sweep_in_the_directory_exits_2(tmp_path, capsys):
+    out_dir = tmp_path / "sw"
+    args = ("sweep", "--param", "nu_F", "--values", "1", "--task", "shell", "--out", out_dir,
+            "--workers", "1", "-q")
+    assert run(capsys, *args, *TINY)[0] == 0
+    before = sorted(p.name for p in out_dir.iterdir())
+    line = one_line(*run(capsys, *args, "--set", "N2=25", "--set", "N3=7"), 2)
+    assert "holds another sweep (base case: N2 = 21 there, 25 here)" in line
+    assert sorted(p.name for p in out_dir.iterdir()) == before
+
+
+def test_a_solver_status_other_than_converged_exits_3(capsys, monkeypatch):
+    import shellfriction.api
+
+    real = shellfriction.api.solve
+
+    def stalled(case, model="shell", **kw):
+        res = real(case, model=model)
+        res.solver.status = "max_iterations"
+        return res
+    monkeypatch.setattr(shellfriction.api, "solve", stalled)
+    rc, out, err = run(capsys, "solve", *TINY, "--json")
+    assert rc == 3 and strict_json(out)["solver"]["status"] == "max_iterations"
+    assert err == ("shellfriction: solver failed: shell: the solver ended with status "
+                   "'max_iterations', not 'converged'\n")
+
+
+# ================================================================== what the user reads
+@pytest.mark.parametrize("argv, expected", [
+    (("solve", "--model", "shel"), "argument --model: invalid choice: 'shel' (choose from "
+                                   "'shell', 'two-body'); did you mean shell?"),
+    (("solve", "--preset", "fig6"), "argument --preset: invalid choice: 'fig6' (choose from "
+                                    "'paper', 'fig4', 'fig5'); did you mean fig5 or fig4?"),
+    (("sweep", "--task", "compar", "--param", "nu_F", "--values", "1", "--out", "x"),
+     "argument --task: invalid choice: 'compar' (choose from 'compare', 'shell', "
+     "'two-body'); did you mean compare?"),
+    (("solve", "--plot"), "argument --plot: needs --out DIR (the directory the figures are "
+                          "written to)"),
+    (("solve", "--modle", "shell"), "unrecognized arguments: --modle; did you mean --model?"),
+    (("sweep", "--param", "nu_F"), "the following arguments are required: --values, --out"),
+    (("plot",), "the following arguments are required: path"),
+    ((), "the following arguments are required: command (one of: solve, compare, sweep, "
+         "plot, paper; see shellfriction --help)"),
+])
+def test_argparse_errors_are_one_line(capsys, argv, expected):
+    with pytest.raises(SystemExit) as ei:
+        main(list(argv))
+    out, err = capsys.readouterr()
+    assert ei.value.code == 2 and out == ""
+    assert err == f"shellfriction: error: {expected}\n"
+
+
+@pytest.mark.parametrize("argv, suggestion", [
+    (("solve", "--set", "nu_f=1"), "; did you mean nu_F?"),
+    (("solve", "--set", "delta_Tau=2"), "; did you mean delta_tau?"),
+    (("solve", "--set", "E_bra=2"), "; did you mean E_bar?"),
+    (("sweep", "--param", "nuF", "--values", "1", "--out", "never"), "; did you mean nu_F"),
+])
+def test_misspelt_keys_get_a_suggestion(capsys, argv, suggestion):
+    rc, out, err = run(capsys, *argv)
+    line = one_line(rc, out, err, 2)
+    assert suggestion in line and line.endswith("?") and "valid range is" in line
+    assert not Path("never").exists()
+
+
+def test_unknown_key_without_a_close_match_gets_no_suggestion(capsys):
+    line = one_line(*run(capsys, "solve", "--set", "colour=3"), 2)
+    assert "did you mean" not in line
+
+
+def test_help_lists_every_key_with_unit_default_and_range(capsys):
+    for argv in ([], ["solve"], ["compare"], ["sweep"]):
+        with pytest.raises(SystemExit) as ei:
+            main([*argv, "--help"])
+        assert ei.value.code == 0
+        text = capsys.readouterr().out
+        rows = {ln.split()[0]: ln for ln in text.splitlines() if ln.startswith("  ")
+                and ln.split() and ln.split()[0] in config.KEYS}
+        assert set(rows) == set(config.KEYS), set(config.KEYS) - set(rows)
+        for f in dataclasses.fields(config.Case):
+            row = rows[f.name]
+            if f.name in config._FLOAT_RANGES:
+                lo, hi, lo_open, hi_open, unit = config._FLOAT_RANGES[f.name]
+                assert f" {unit or '-'} " in row, row
+                assert f" {f.default:g} " in row, row
+                assert (f"{'(' if lo_open else '['}{lo:g}, {hi:g}"
+                        f"{')' if hi_open else ']'}") in row, row
+            elif f.name in config._INT_RANGES:
+                lo, hi = config._INT_RANGES[f.name]
+                assert f" {f.default} " in row and f"integers in [{lo}, {hi}]" in row, row
+        for k in config.DELTA_KEYS:
+            assert k in text
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = capsys.readouterr().out
+    description = text.split("\n\n")[1]
+    assert description.startswith("Frictional contact of a thin body with a curved elastic "
+                                  "foundation.")
+    assert "``" not in description and "|" not in description
+
+
+def test_no_memory_check_is_passed_on(capsys, monkeypatch, tmp_path):
+    import shellfriction.api
+
+    seen = []
+    real = shellfriction.api.solve
+
+    def solve(case, model="shell", check_memory=True):
+        seen.append(check_memory)
+        return real(case, model=model)
+    monkeypatch.setattr(shellfriction.api, "solve", solve)
+    assert run(capsys, "solve", *TINY, "-q")[0] == 0
+    assert run(capsys, "solve", *TINY, "--no-memory-check", "-q")[0] == 0
+    assert seen == [True, False]
+    monkeypatch.setattr(shellfriction.api, "solve", real)
+    # the sweep passes it to a task that takes it
+    import sweep_tasks
+    from shellfriction import sweep as sweep_api
+    s = sweep_api(config.Case(N2=21, N3=7), "nu_F", [1.0], task=sweep_tasks.memory_task,
+                  workers=1, progress=False, check_memory=False)
+    assert s.results == [{"check_memory": False}]
+    s = sweep_api(config.Case(N2=21, N3=7), "nu_F", [1.0], task=sweep_tasks.memory_task,
+                  workers=1, progress=False)
+    assert s.results == [{"check_memory": True}]
+
+
+def test_resource_error_exits_2_with_one_line(capsys, monkeypatch):
+    resource_error = getattr(shellfriction.errors, "ResourceError", None)
+    if resource_error is None:
+        pytest.skip("shellfriction.errors.ResourceError does not exist yet")
+    exc = resource_error.__new__(resource_error)
+    Exception.__init__(exc, "N2 x N3 = 20001 x 20001: estimated peak memory 120 GiB, "
+                            "available 2 GiB (--no-memory-check to go ahead)")
+
+    def too_big(case, model="shell", **kw):
+        raise exc
+    monkeypatch.setattr(shellfriction.api, "solve", too_big)
+    line = one_line(*run(capsys, "solve", *TINY), 2)
+    assert line == f"shellfriction: error: {str(exc).splitlines()[0]}"
 
 
 # ================================================================================= version

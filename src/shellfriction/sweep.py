@@ -512,31 +512,34 @@ def _check_spec(spec, pool: bool) -> None:
 
 
 def _pool_death(procs: list) -> str:
-    """Why a process pool broke, from its workers' exit codes."""
-    codes = []
+    """Why a process pool broke, from its workers' exit codes (the SIGTERM that the pool sends
+    to the other workers once it is broken is not the cause, unless it is all there is)."""
+    import signal
+
+    codes = set()
     for proc in procs:
         with contextlib.suppress(Exception):
             proc.join(1)
         code = getattr(proc, "exitcode", None)
         if code is not None and code != 0:
-            codes.append(code)
+            codes.add(code)
+    if len(codes) > 1:
+        codes.discard(-signal.SIGTERM)
     if not codes:
         return "a worker process ended abruptly"
     parts = []
-    for code in sorted(set(codes)):
+    for code in sorted(codes):
         if code < 0:
             try:
-                import signal
-
                 name = signal.Signals(-code).name
             except ValueError:
                 name = f"signal {-code}"
-            hint = " (out of memory?)" if name == "SIGKILL" else ""
-            parts.append(f"killed by {name}{hint}")
+            parts.append(f"killed by {name}" + (" (out of memory?)" if name == "SIGKILL"
+                                                 else ""))
         else:
-            parts.append(f"exit status {code}")
-    return "a worker process was " + ", ".join(parts) if all(c < 0 for c in codes) else \
-        "a worker process ended with " + ", ".join(parts)
+            parts.append(f"ended with exit status {code}")
+    return "a worker process was " + " / ".join(parts) if all(c < 0 for c in codes) else \
+        "a worker process " + " / ".join(parts).replace("killed", "was killed")
 
 
 def _run_plans(plans: list[_Plan], spec, guard, *, executor, scheduler, workers, progress,
@@ -670,11 +673,47 @@ def _check_not_in_worker() -> None:
                               f"importing the main module: {GUARD_HINT}")
 
 
+#: the models a registered task solves (for the memory check)
+_TASK_MODELS = {"compare": ("shell", "two-body"), "shell": ("shell",),
+                "two-body": ("two-body",)}
+
+
+def _check_memory(plans: list[_Plan], task_name: str, concurrent: int) -> None:
+    """Refuse (ResourceError, before anything is written) a sweep whose largest case, times
+    the cases run at once on this machine, needs more memory than it has. Only for the
+    registered tasks (what a callable allocates is unknown)."""
+    models = _TASK_MODELS.get(task_name)
+    if not models:
+        return
+    try:
+        from .resources import check_memory
+    except ImportError:                       # pragma: no cover - an older installation
+        return
+    seen = set()
+    for plan in plans:
+        for p in plan.points:
+            if p.case is None:
+                continue
+            key = json.dumps(p.case, sort_keys=True)
+            if key in seen:
+                continue
+            seen.add(key)
+            case = Case.from_dict(p.case)
+            for model in models:
+                check_memory(case, model, concurrent=concurrent)
+
+
 def _run(plans: list[_Plan], spec, *, executor, scheduler, workers, progress, resume,
          plot, desc: str, check_memory: bool) -> None:
     """Lock and check the directories, run, write the tables, unlock (whatever happens)."""
     check_runner_args(executor, scheduler, workers)
-    _check_spec(spec, _uses_pool(executor, scheduler, workers))
+    pool = _uses_pool(executor, scheduler, workers)
+    _check_spec(spec, pool)
+    if check_memory and isinstance(spec, str) and (executor is None or pool):
+        n = len([p for plan in plans for p in plan.points if p.case is not None])
+        k = 1 if not pool else min(n, workers or os.cpu_count() or 1) if executor is None \
+            else getattr(executor, "_max_workers", 1)
+        _check_memory(plans, plans[0].task_name, max(k, 1))
     if plot not in (None, True, False):
         raise ParameterError("plot", plot, "True, False or None (rewrite an existing plot)")
     with interruptible() as guard:
@@ -719,8 +758,11 @@ def sweep(case: Case, param: str, values, *, task="compare", out=None, executor=
     resume : load the cases already computed in ``out`` (status "ok", same case and task).
     plot : write ``sweep_<param>.png/.pdf`` in ``out`` (True), never (False), or rewrite it only
         if it is there already (None, the default), so that it never disagrees with the files.
-    check_memory : passed on as ``check_memory=False`` to a task that takes that keyword (the
-        memory estimate before a case is assembled).
+    check_memory : before anything runs, refuse (:class:`~shellfriction.errors.ResourceError`)
+        a sweep of a registered task whose largest case, times the cases run at once here
+        (the pool's workers), needs more memory than this machine has
+        (:func:`shellfriction.resources.check_memory`); False skips that and is passed on as
+        ``check_memory=False`` to a task that takes the keyword.
 
     Returns
     -------
