@@ -61,16 +61,17 @@ def _end_zooms(x2, state) -> list[tuple[float, float, int]]:
 
 
 def _zoom_ticks(ax, x_lo, x_hi, side):
+    """Ticks of a zoom panel at round distances from its end, labelled by that distance, and
+    the axis label saying so (e.g. "distance from x² = π/2 (rad)")."""
     w = x_hi - x_lo
     step = next(s for s in (0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0) if w / s <= 4)
     end = x_lo if side < 0 else x_hi
-    n = int(w / step + 1e-9)
-    ks = range(n + 1)
-    name = _end_name(end)
+    ks = range(int(w / step + 1e-9) + 1)
     ticks = [end - side * k * step for k in ks]
-    labels = [name if k == 0 else f"{name}{'+' if side < 0 else '−'}{k * step:g}" for k in ks]
+    labels = [f"{k * step:g}" for k in ks]
     order = np.argsort(ticks)
     ax.set_xticks([ticks[i] for i in order], [labels[i] for i in order])
+    ax.set_xlabel(f"distance from $x^2$ = {_end_name(end)} (rad)")
 
 
 def _state_curves(ax, x, y, state, names, *, markers_all=False):
@@ -169,7 +170,6 @@ def contact_figure(result, title: str | None = None):
             _zoom_ticks(ax, z_lo, z_hi, side)
             ax.set_title(f"zoom: end zone at $x^2$ = {_end_name(z_lo if side < 0 else z_hi)}",
                          fontsize=8)
-            ax.set_xlabel(r"$x^2$ (rad)")
         fig.legend(list(legend_items.values()), list(legend_items.keys()),
                    loc="outside lower center", ncols=min(len(legend_items), 3), frameon=False)
         fig.suptitle(title or f"{_model_label(result)}: displacement along the contact curve")

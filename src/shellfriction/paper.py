@@ -4,7 +4,10 @@
   the physical cross-section, and along the contact curve with the contact states;
 * Figs. 6–11: the relative errors of u² and u³ against ν_F, δτ, δh, δE, δν and δb;
 * the numbers behind each figure as CSV, and ``report.md`` putting the computed numbers beside
-  the paper's quoted ones and checking each of the paper's six trend claims (section 3.2).
+  the paper's quoted ones, judging each of the paper's six trend claims (section 3.2) step by
+  step (:func:`judge_trend`, :data:`STEP_THRESHOLD`: "yes" / "partly" with the ranges where it
+  holds and where the curves are flat or reversed / "no"), and listing every figure with its
+  caption.
 """
 
 from __future__ import annotations
@@ -348,7 +351,8 @@ def render_report(rep: dict) -> str:
                      f"{_segments_text(c['u3'])} | {cell} |")
     if rep.get("figures"):
         lines += ["", "## Figures", "",
-                  "Every figure is written as PNG and as vector PDF (same name, .pdf).", ""]
+                  "`shellfriction paper --out DIR` writes every figure into DIR as PNG and as "
+                  "vector PDF (same name, .pdf).", ""]
         for f in rep["figures"]:
             lines += [f"**[{f['file']}]({f['file']})**: {f['caption']}", ""]
     if rep["failed_cases"]:
