@@ -58,10 +58,10 @@ GROUP_OF_MODULE = {
     "provenance": "results", "atomic": "io", "json_io": "io", "netcdf_io": "io", "vtk_io": "io",
     "cf_metadata": "io",
     "sweep": "apps", "plot": "apps", "paper": "apps",
-    "dirlock": "apps", "workers": "apps",
+    "dirlock": "apps", "workers": "apps", "sweep_plan": "apps", "interrupts": "apps",
     "contactplot": "apps",
     "api": "api",
-    "cli": "cli",
+    "cli": "cli", "cliparse": "cli",
 }
 SUBPACKAGE_GROUPS = ("solvers", "verification")
 

@@ -26,18 +26,15 @@ refused.
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import difflib
-import inspect
 import json
 import logging
 import os
-import re
 import sys
 import textwrap
 from pathlib import Path
 
 from . import errors
+from .cliparse import Parser, did_you_mean, keys_help, positive_int
 from .errors import ParameterError, ShellFrictionError, SolverError
 
 log = logging.getLogger("shellfriction")
@@ -50,130 +47,6 @@ DESCRIPTION = (
     "regenerate the paper's figures and report.")
 
 LOG_PARAMS = ("nu_F", "delta_h", "delta_E")
-
-
-# ======================================================================== argparse, one line
-def _did_you_mean(word, candidates) -> str:
-    """"; did you mean X?" (or "X or Y") for a misspelt ``word``, else ""."""
-    if not isinstance(word, str) or not word:
-        return ""
-    candidates = [str(c) for c in candidates]
-    if word in candidates:
-        return ""
-    same_case = [c for c in candidates if c.casefold() == word.casefold()]
-    matches = same_case[:1] or difflib.get_close_matches(word, candidates, n=2, cutoff=0.6)
-    if not matches:
-        return ""
-    return "; did you mean " + " or ".join(matches) + "?"
-
-
-def _all_options(parser) -> list:
-    """The long options of ``parser`` and of its subcommands."""
-    out = []
-    for a in parser._actions:
-        out += [o for o in a.option_strings if o.startswith("--")]
-        for sub in (getattr(a, "choices", None) or {}).values() \
-                if isinstance(a, argparse._SubParsersAction) else ():
-            out += _all_options(sub)
-    return sorted(set(out))
-
-
-class Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one line, ``shellfriction: error: ...``, exit 2 (a
-    misspelt choice or option gets "did you mean ...?")."""
-
-    def error(self, message):
-        m = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)", message)
-        if m:
-            message += _did_you_mean(m.group(1), re.findall(r"'([^']*)'", m.group(2)))
-        m = re.match(r"unrecognized arguments: (\S+)", message)
-        if m and m.group(1).startswith("--"):
-            message += _did_you_mean(m.group(1).split("=")[0], _all_options(self))
-        if "the following arguments are required: command" in message:
-            message += " (one of: solve, compare, sweep, plot, paper; see shellfriction --help)"
-        message = " ".join(str(message).split())
-        self.exit(2, f"shellfriction: error: {message}\n")
-
-
-def _positive_int(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        n = 0
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"invalid value {text!r}: expected an integer >= 1 "
-                                         "(the number of worker processes)")
-    return n
-
-
-# ============================================================================== --help text
-def _field_comments() -> dict:
-    """key -> description, from the comments of the Case fields (``# unit, description``)."""
-    from . import config
-
-    out = {}
-    try:
-        src = inspect.getsource(config.Case)
-    except (OSError, TypeError):             # pragma: no cover - no source (frozen)
-        return out
-    for line in src.splitlines():
-        m = re.match(r"\s+(\w+): [\w\[\], ]+ = .*?#\s*(.*)$", line)
-        if m:
-            text = m.group(2)
-            start = text.index(")") + 1 if text.startswith("(") and ")" in text else 0
-            head, sep, tail = text[start:].partition(", ")
-            out[m.group(1)] = (tail if sep else text).strip()
-    return out
-
-
-def _range_text(key: str) -> str:
-    from . import config
-
-    if key in config._FLOAT_RANGES:
-        lo, hi, lo_open, hi_open, _ = config._FLOAT_RANGES[key]
-        text = f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
-        if key == "b":
-            text += ", and sqrt(a*L) < b < a^2/L"
-        if key == "h":
-            text += ", and max h*H <= condition_1_tol"
-        return text
-    if key in config._INT_RANGES:
-        lo, hi = config._INT_RANGES[key]
-        return f"integers in [{lo}, {hi}]"
-    if key == "profile":
-        return " | ".join(config.PROFILE_KINDS)
-    if key in ("profile_y", "profile_z"):
-        return "a formula in x"
-    if key == "profile_points":
-        return ">= 8 [x2, y, z] triples (JSON)"
-    return ""
-
-
-def keys_help() -> str:
-    """The table of every case key with its unit, default and valid range (for ``--help``)."""
-    from . import config
-
-    notes = _field_comments()
-    rows = [("key", "unit", "default", "valid range", "meaning")]
-    for f in dataclasses.fields(config.Case):
-        unit = config.UNITS.get(f.name) or ("count" if f.name in config.INT_KEYS else "-")
-        if f.name in ("profile_y", "profile_z"):
-            unit = "m"
-        elif f.name == "profile_points":
-            unit = "rad, m, m"
-        default = f.default if f.default is not dataclasses.MISSING else ""
-        default = "''" if default == "" else "()" if default == () else f"{default:g}" \
-            if isinstance(default, float) else str(default)
-        rows.append((f.name, unit, default, _range_text(f.name), notes.get(f.name, "")))
-    widths = [max(len(r[i]) for r in rows) for i in range(4)]
-    lines = ["case keys (--set KEY=VALUE, or in a TOML case file; SI units):"]
-    for r in rows:
-        lines.append("  " + "  ".join(c.ljust(w) for c, w in zip(r[:4], widths)) +
-                     "  " + r[4])
-    deltas = ", ".join(f"{k} = {t}/{ref}" for k, (ref, t) in sorted(config._DELTAS.items()))
-    lines += ["", f"ratio keys (for --set and sweep --param): {deltas}.",
-              "presets (--preset): " + ", ".join(config.PRESETS) + "."]
-    return "\n".join(lines)
 
 
 # ================================================================================ the parser
@@ -242,7 +115,7 @@ def build_parser() -> argparse.ArgumentParser:
     _case_args(p)
     p.add_argument("--task", default="compare", choices=["compare", "shell", "two-body"])
     p.add_argument("--out", type=Path, required=True, metavar="DIR")
-    p.add_argument("--workers", type=_positive_int, default=None,
+    p.add_argument("--workers", type=positive_int, default=None,
                    help="worker processes (default: one per core)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://host:port")
     p.add_argument("--no-resume", action="store_true", help="recompute finished cases")
@@ -260,7 +133,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=Path("results"), metavar="DIR",
                    help="output directory (default: results)")
     p.add_argument("--quick", action="store_true", help="a coarse grid (a few minutes)")
-    p.add_argument("--workers", type=_positive_int, default=None)
+    p.add_argument("--workers", type=positive_int, default=None)
     p.add_argument("--scheduler", default=None)
     _memory_arg(p)
     _common(p)
@@ -424,7 +297,7 @@ def cmd_sweep(ns):
     for r in failed:
         log.error("failed: %s = %s: %s", ns.param, r.get("value"),
                   (str(r.get("error")).splitlines() or [""])[0])
-    from .sweep import _fmt_value
+    from .sweep_plan import _fmt_value
 
     names = [f"case_{r['index']:03d}_{ns.param}={_fmt_value(r['value'])}.json"
              for r in failed[:3]]
@@ -597,13 +470,13 @@ def _suggestion(exc: ParameterError) -> str:
     keys = (*KEYS, *sorted(DELTA_KEYS))
     valid = str(getattr(exc, "valid", ""))
     if exc.name in ("param", "--param"):
-        return _did_you_mean(exc.value, keys)
+        return did_you_mean(exc.value, keys)
     if exc.name in keys or not valid.startswith("one of: "):
         return ""
     candidates = [c.strip() for c in valid[len("one of: "):].split(",")]
     word = exc.value if exc.name.startswith("-") or exc.name in ("model", "task", "profile") \
         else exc.name
-    return _did_you_mean(word, candidates)
+    return did_you_mean(word, candidates)
 
 
 def _classify(exc) -> tuple[str, int]:
