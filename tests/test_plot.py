@@ -314,6 +314,9 @@ def test_sweep_figure_of_each_paper_parameter(param, tmp_path):
     assert "logarithmic for" in cap and "linear for" in cap
     check_legend_visible_and_distinct(fig)
     check_inside_frame(fig)
+    for axis, (lo, hi) in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+        shown = [v for v in axis.get_majorticklocs() if lo <= v <= hi]   # labelled ticks
+        assert len(shown) >= 3, (param, shown)
     check_pair(plot.plot_sweep(t, tmp_path / param, param), plot.FIGSIZE_SWEEP)
     text = plot.sweep_caption(param)
     assert "RE(uⁱ) = √(Σ_{k,l} (uⁱ_A − uⁱ_B)²) / √(Σ_{k,l} [(uⁱ_A)² + (uⁱ_B)²])" in text

@@ -187,17 +187,20 @@ def scale_note() -> str:
 
 
 def _log_ticks(axis, values):
-    """Plain-number ticks (0.05, 0.1, 0.2, ...) on a logarithmic axis, denser when the data
-    span less than a decade."""
-    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+    """Plain-number ticks (0.05, 0.1, 0.2, ...) on a logarithmic axis; data spanning less than
+    half a decade get evenly spaced round ticks (0.06, 0.08, 0.1, 0.12), so every part of the
+    range is labelled."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter
 
     v = np.asarray(values, float)
     v = v[np.isfinite(v) & (v > 0)]
     decades = math.log10(v.max() / v.min()) if v.size >= 2 else 0.0
-    subs = ((1.0,) if decades > 3 else (1.0, 2.0, 5.0) if decades > 1.2
-            else (1.0, 2.0, 3.0, 5.0) if decades > 0.5
-            else (1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0))
-    axis.set_major_locator(LogLocator(base=10.0, subs=subs))
+    if 0 < decades < 0.5:
+        axis.set_major_locator(MaxNLocator(nbins=6, steps=[1, 2, 2.5, 5, 10]))
+    else:
+        subs = ((1.0,) if decades > 3 else (1.0, 2.0, 5.0) if decades > 1.2
+                else (1.0, 1.5, 2.0, 3.0, 5.0, 7.0))
+        axis.set_major_locator(LogLocator(base=10.0, subs=subs))
     axis.set_major_formatter(FuncFormatter(lambda x, _: f"{x:g}"))
     axis.set_minor_formatter(NullFormatter())
 
