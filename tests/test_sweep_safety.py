@@ -297,19 +297,26 @@ def test_sweep_inside_a_bootstrapping_worker_names_the_guard(tiny, monkeypatch):
 
 # ============================================================================== signals
 @needs_proc
-def test_sigterm_stops_the_workers_and_marks_the_manifest(tmp_path):
+@pytest.mark.parametrize("signame, returncode, error", [
+    ("SIGTERM", 128 + 15, "interrupted by SIGTERM"),       # Interrupted: SystemExit(143)
+    ("SIGHUP", 128 + 1, "interrupted by SIGHUP"),
+    ("SIGINT", -2, "interrupted by SIGINT"),               # KeyboardInterrupt, re-raised
+])
+def test_a_signal_stops_the_workers_and_marks_the_manifest(tmp_path, signame, returncode,
+                                                           error):
     out = tmp_path / "sw"
     proc, workers = start_sleepy(tmp_path, out)
     family = descendants(proc.pid) | workers           # workers and the resource tracker
     assert workers <= family and len(family) >= 3, family
-    proc.send_signal(signal.SIGTERM)
+    proc.send_signal(getattr(signal, signame))
     stdout, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == 128 + signal.SIGTERM, stderr
-    assert "Traceback" not in stderr
+    assert proc.returncode == returncode, stderr
+    if signame != "SIGINT":
+        assert "Traceback" not in stderr
     assert wait_until(lambda: not any(alive(p) for p in family), 10), \
         [p for p in family if alive(p)]
     man = manifest(out)
-    assert man["status"] == "interrupted" and man["error"] == "interrupted by SIGTERM"
+    assert man["status"] == "interrupted" and man["error"] == error
     assert man["n_ok"] == 1 and sw.sweep_status(out) == "interrupted"
     assert json.loads((out / "case_000_nu_F=0.5.json").read_text())["status"] == "ok"
     assert not (out / "case_001_nu_F=2.json").exists()

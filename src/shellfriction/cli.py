@@ -46,8 +46,6 @@ DESCRIPTION = (
     "the two models, sweep one parameter over a list of values, plot result files, or "
     "regenerate the paper's figures and report.")
 
-LOG_PARAMS = ("nu_F", "delta_h", "delta_E")
-
 
 # ================================================================================ the parser
 def _case_args(p):
@@ -200,18 +198,35 @@ def _intervals(ivs) -> str:
     return " and ".join(f"[{a:+.3f}, {b:+.3f}]" for a, b in ivs) + " rad" if ivs else "nowhere"
 
 
+def _is_intervals(ivs) -> bool:
+    return isinstance(ivs, list) and all(
+        isinstance(iv, (list, tuple)) and len(iv) == 2 and
+        all(isinstance(v, (int, float)) for v in iv) for iv in ivs)
+
+
+def _at(d: dict) -> str:
+    where = [f"x1 = {d['x1']:+.3f}"] if "x1" in d else []
+    return ", ".join(where + [f"x2 = {d['x2']:+.3f} rad"])
+
+
 def summary_text(s: dict) -> str:
-    """The human-readable summary of one result (``solve`` without ``--json``)."""
+    """The human-readable summary of one result (``solve`` without ``--json``): the extreme
+    displacements and where, the sliding zone (intervals rounded to 3 decimals), the solver."""
     model = s["model"]
     name = "Model A (shell)" if model == "shell" else "Model B (two-body)"
     sliding = "limiting equilibrium" if model == "shell" else "slip"
+    g = s["grid"]
+    ivs = s.get("limiting_equilibrium")
+    if _is_intervals(ivs):
+        zone = _intervals(ivs)
+    else:
+        zone = f"a fraction {s.get('limiting_fraction', float('nan')):.3g} of the contact nodes"
     sv = s["solver"]
     return "\n".join([
-        f"{name} on N2 x N3 = {s['grid']['N2']} x {s['grid']['N3']}",
-        f"  max |u2| = {s['max_abs_u2']['value']:.4e} rad at x2 = "
-        f"{s['max_abs_u2']['x2']:+.3f} rad",
-        f"  min u3   = {s['min_u3']['value']:.4e} m at x2 = {s['min_u3']['x2']:+.3f} rad",
-        f"  {sliding} on {_intervals(s['limiting_equilibrium'])}",
+        f"{name} on {' x '.join(g)} = {' x '.join(str(v) for v in g.values())}",
+        f"  max |u2| = {s['max_abs_u2']['value']:.4e} rad at {_at(s['max_abs_u2'])}",
+        f"  min u3   = {s['min_u3']['value']:.4e} m at {_at(s['min_u3'])}",
+        f"  {sliding} on {zone}",
         f"  solver: {sv['status']} in {sv['iterations']} iterations, {sv['seconds']:.2f} s",
     ])
 
@@ -347,8 +362,7 @@ def _plot_sweep_dir(path: Path, outdir: Path):
             raise ParameterError("path", str(path), "a sweep directory written by "
                                  "'shellfriction sweep'", why) from None
     outdir.mkdir(parents=True, exist_ok=True)
-    logs = getattr(plot, "LOG_PARAMS", LOG_PARAMS)
-    return plot.plot_sweep(table, outdir / f"sweep_{param}", param, log=param in logs)
+    return plot.plot_sweep(table, outdir / f"sweep_{param}", param)   # plot.PARAMS' scale
 
 
 def cmd_plot(ns):

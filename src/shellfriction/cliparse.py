@@ -80,7 +80,7 @@ def _field_comments() -> dict:
     except (OSError, TypeError):             # pragma: no cover - no source (frozen)
         return out
     for line in src.splitlines():
-        m = re.match(r"\s+(\w+): [\w\[\], ]+ = .*?#\s*(.*)$", line)
+        m = re.match(r"\s+(\w+): [^=#]+ = .*?#\s*(.*)$", line)
         if m:
             text = m.group(2)
             start = text.index(")") + 1 if text.startswith("(") and ")" in text else 0
@@ -103,13 +103,28 @@ def _range_text(key: str) -> str:
     if key in config._INT_RANGES:
         lo, hi = config._INT_RANGES[key]
         return f"integers in [{lo}, {hi}]"
-    if key == "profile":
-        return " | ".join(config.PROFILE_KINDS)
+    optional = getattr(config, "_OPTIONAL_FLOATS", {})
+    if key in optional:
+        (lo, hi, lo_open, hi_open, _), fallback = optional[key]
+        return (f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+                f" (default: {fallback})")
+    choices = {"profile": "PROFILE_KINDS", "surface": "SURFACE_KINDS", "ends": "END_KINDS"}
+    if key in choices and hasattr(config, choices[key]):
+        return " | ".join(getattr(config, choices[key]))
+    if key == "linear_solver":
+        try:
+            from .solvers.linear import available_backends
+
+            return " | ".join(["auto", *available_backends()])
+        except ImportError:                   # pragma: no cover
+            return "auto | a backend name"
     if key in ("profile_y", "profile_z"):
         return "a formula in x"
+    if key.startswith("surface_"):
+        return "a formula in x1, x2"
     if key == "profile_points":
         return ">= 8 [x2, y, z] triples (JSON)"
-    return ""
+    return "a string" if key in getattr(config, "STR_KEYS", ()) else ""
 
 
 def keys_help() -> str:

@@ -104,9 +104,6 @@ TASKS = {
     "two-body": "shellfriction.two_body:solve",
 }
 
-#: parameters plotted on a logarithmic axis (unless :mod:`shellfriction.plot` says otherwise)
-LOG_PARAMS = ("nu_F", "delta_h", "delta_E")
-
 # ====================================================================== tasks and values
 def resolve_task(task) -> tuple[str, object]:
     """``(name, spec)`` of a task: a registered name (:data:`TASKS`), a ``"module:function"``
@@ -291,9 +288,7 @@ def _run_plans(plans: list[_Plan], spec, guard, *, executor, scheduler, workers,
 def _plot(res: "SweepResult", out: Path) -> list:
     from . import plot
 
-    logs = getattr(plot, "LOG_PARAMS", LOG_PARAMS)
-    return plot.plot_sweep(res.table(), out / f"sweep_{res.param}", res.param,
-                           log=res.param in logs)
+    return plot.plot_sweep(res.table(), out / f"sweep_{res.param}", res.param)  # its scales
 
 
 def _write_outputs(plan: _Plan, plot, guard) -> None:
