@@ -48,24 +48,21 @@ def measure_size(N2: int, repeat: int, what: str) -> dict:
 
     from shellfriction import Case
     from shellfriction import shell_model
-    from shellfriction.solvers.schur import CondensedFactor
-    from shellfriction.solvers.sparse import Factor
+    from shellfriction.solvers.linear import factorize
 
     case = Case(N2=N2, N3=n3_for(N2), N3_body=max(5, n3_for(N2) // 5 + 1))
     out = dict(N2=N2, N3=case.N3, N3_body=case.N3_body)
     sys_ = shell_model.assemble(case)
     out["n_dofs_A"] = int(sys_.K.shape[0])
-    contact, interior = sys_.orderings()
     floor_mmd, floor_nd, tA, tAs, itA = [], [], [], [], []
     for _ in range(repeat):
         t = time.perf_counter()
-        F = Factor(sys_.K, "superlu")
+        F = factorize(sys_.K, "superlu")
         F.solve(sys_.f)
         floor_mmd.append(time.perf_counter() - t)
         del F
         t = time.perf_counter()
-        order = np.concatenate([interior, contact])
-        F = CondensedFactor(sys_.K, order[:-len(contact)], contact)
+        F = factorize(sys_.K, "superlu", schur=sys_.contact, structure=sys_.structure())
         F.solve(sys_.f)
         floor_nd.append(time.perf_counter() - t)
         del F
@@ -114,12 +111,12 @@ def measure_jacobi(N2: int, budget_s: float = 20.0) -> dict:
 
     from shellfriction import Case
     from shellfriction import shell_model
-    from shellfriction.solvers.sparse import Factor
+    from shellfriction.solvers.linear import factorize
 
     case = Case(N2=N2, N3=n3_for(N2))
     sys_ = shell_model.assemble(case)
     K, f = sys_.K.tocsr(), sys_.f
-    u_star = Factor(K, "superlu").solve(f)
+    u_star = factorize(K, "superlu").solve(f)
     Dinv = sp.diags(1.0 / K.diagonal())
     u = np.zeros_like(f)
     omega = 2.0 / 3.0

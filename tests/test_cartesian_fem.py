@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from shellfriction.geometry import Circle, FoundationChart
+from helpers import plane_chart as FoundationChart
+from shellfriction.geometry import Circle
 from shellfriction.verification.cartesian_fem import (plane_strain_form,
                                                        solve_cartesian_foundation)
 

@@ -14,11 +14,14 @@ from shellfriction import config as cfg
 from shellfriction.config import (DELTA_KEYS, FLOAT_KEYS, INT_KEYS, KEYS, PRESETS, Case,
                                   build_case, load_toml, parse_overrides, parse_value, read_toml)
 from shellfriction.errors import ParameterError
-from shellfriction.geometry import Ellipse, FoundationChart, SplineProfile, valid_b_range
+from shellfriction.chart import FoundationChart
+from shellfriction.geometry import Ellipse, SplineProfile, valid_b_range
 
 SPEC_KEYS = ("a", "b", "L", "profile", "profile_y", "profile_z", "profile_points", "E_bar",
              "nu_bar", "E", "nu", "h", "nu_F", "tau_0", "tau_max", "f0_3", "epsilon", "N2", "N3",
-             "N3_body", "condition_1_tol")
+             "N3_body", "condition_1_tol", "dim", "surface", "length", "N1", "ends", "a_end",
+             "b_end", "bulge", "tau_axial", "surface_x", "surface_y", "surface_z",
+             "linear_solver")
 FORMULA = dict(profile="formula", profile_y="2*sin(x)", profile_z="3*cos(x)")
 
 
@@ -41,9 +44,10 @@ def assert_param_error(exc_info, key, value):
 def test_defaults_valid_and_keys():
     c = Case()
     assert KEYS == SPEC_KEYS
-    assert set(FLOAT_KEYS) | set(INT_KEYS) | {"profile", "profile_y", "profile_z",
-                                               "profile_points"} == set(KEYS)
-    assert set(INT_KEYS) == {"N2", "N3", "N3_body"}
+    assert set(FLOAT_KEYS) | set(INT_KEYS) | set(cfg.STR_KEYS) | {"profile_points", "a_end",
+                                                                   "b_end"} == set(KEYS)
+    assert set(INT_KEYS) == {"N2", "N3", "N3_body", "dim", "N1"}
+    assert c.a_end is None and c.b_end is None            # "the same as a, b"
     assert all(type(getattr(c, k)) is float for k in FLOAT_KEYS)
     assert all(type(getattr(c, k)) is int for k in INT_KEYS)
     assert (c.a, c.b, c.L, c.E_bar, c.E, c.h, c.N2) == (2.0, 2.0, 1.0, 1000.0, 8000.0, 0.125, 201)
@@ -298,7 +302,8 @@ def test_toml_profile_table(tmp_path):
     for text, key in (("[profile]\nkind = 'points'\nx2 = [0.0]\n", "profile_points"),
                       ("[profile]\ncolour = 'red'\n", "profile.colour"),
                       ("[geometry]\nb = 3.0\n[loads]\nb = 3.0\n", "b"),
-                      ("[solver]\ntol = 1e-8\n", "solver"),
+                      ("[solver]\ntol = 1e-8\n", "tol"),
+                      ("[numerics]\ntol = 1e-8\n", "numerics"),
                       ("[geometry]\nzeta = 1\n", "zeta"),
                       ("[geometry]\na = '2.0'\n", "a")):
         p.write_text(text)
@@ -462,7 +467,8 @@ def test_formula_profiles_use_exact_derivatives():
     differences any more)."""
     c = Case(profile="formula", profile_y="2*sin(x)", profile_z="3*cos(x)", b=3.0)
     x2 = np.linspace(-np.pi / 2, np.pi / 2, 101)
-    got = c.chart().curve(x2)
-    want = Case(b=3.0).chart().curve(x2)
-    for k in ("phi", "dphi", "kappa", "dkphi"):
-        np.testing.assert_allclose(got[k], want[k], rtol=0, atol=1e-14, err_msg=k)
+    got = c.chart().surface_chart.at(x2[None])
+    want = Case(b=3.0).chart().surface_chart.at(x2[None])
+    for k in ("a", "b", "Gamma", "nabla_b", "kappa"):
+        np.testing.assert_allclose(getattr(got, k), getattr(want, k), rtol=0, atol=1e-13,
+                                   err_msg=k)

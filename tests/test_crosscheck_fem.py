@@ -37,9 +37,10 @@ import pytest
 import scipy.sparse.linalg as spl
 
 from helpers import observed_order
-from shellfriction.foundation import ElasticBody, lame
-from shellfriction.geometry import HALF_PI, Ellipse, FoundationChart
-from shellfriction.grid import Grid
+from helpers import plane_chart as FoundationChart
+from helpers import plane_grid as Grid
+from shellfriction.elasticity import ElasticBody, lame
+from shellfriction.geometry import HALF_PI, Ellipse
 from shellfriction.verification.cartesian_fem import solve_cartesian_foundation
 
 E_BAR, NU_BAR, L = 1000.0, 0.25, 1.0
@@ -80,7 +81,7 @@ def curvilinear_solve(a, b, N2, N3, t_T, t_N):
     body = ElasticBody(chart, Grid(N2, N3, -L, 0.0), *lame(E_BAR, NU_BAR))
     g = body.grid
     F = body.top_load(t_T, t_N)
-    bot = g.row(0)
+    bot = g.layer(0)
     free = np.setdiff1d(np.arange(body.n_dofs), np.concatenate([g.dofs(bot, 0), g.dofs(bot, 1)]))
     U = np.zeros(body.n_dofs)
     U[free] = spl.spsolve(body.K[free][:, free].tocsc(), F[free])
@@ -92,7 +93,7 @@ def curvilinear_resultant(body, F):
     interpolant of a unit Cartesian translation e (u² = e·T/ψ̄₂, u³ = e·N), per component
     of e. Exact up to that O(h²) interpolation error."""
     g = body.grid
-    top = g.row(-1)
+    top = g.layer(-1)
     T, N = body.chart.frame(g.x2)
     psi = body.chart.psi(g.x2, np.zeros(g.N2))[0]
     return np.sum(F[g.dofs(top, 0)] / psi * T + F[g.dofs(top, 1)] * N, axis=1)

@@ -1,6 +1,6 @@
-"""Curvilinear elasticity over the dimension (:mod:`shellfriction.elasticity`): the plane case
-equals the plane code, symmetry, rigid motions, exact plane-strain reduction of the 3D cylinder,
-and consistent loads."""
+"""Curvilinear elasticity over the dimension (:mod:`shellfriction.elasticity`) in 3D: symmetry,
+definiteness, rigid motions, exact plane-strain reduction of the 3D cylinder, and consistent
+loads (the plane case is verified in tests/test_foundation.py)."""
 
 import numpy as np
 import pytest
@@ -8,10 +8,7 @@ import pytest
 from helpers import observed_order
 from shellfriction.chart import FoundationChart
 from shellfriction.elasticity import ElasticBody, lame
-from shellfriction.foundation import ElasticBody as PlaneBody
 from shellfriction.geometry import Ellipse
-from shellfriction.geometry import FoundationChart as PlaneChart
-from shellfriction.grid import Grid
 from shellfriction.mesh import StructuredGrid
 from shellfriction.surfaces import CrossSection, Extruded, Limb
 
@@ -27,27 +24,6 @@ def solid(surface, L, shape, nu=0.3):
     (l1, h1), (l2, h2) = surface.bounds
     g = StructuredGrid(shape, (l1, l2, -L), (h1, h2, 0.0), ("x1", "x2", "x3"))
     return ElasticBody(FoundationChart(surface, L), g, *lame(1000.0, nu))
-
-
-def test_plane_stiffness_and_loads_equal_the_plane_code():
-    a, b, L, N2, N3 = 2.0, 2.5, 1.0, 21, 7
-    old = PlaneBody(PlaneChart(Ellipse(a, b), L), Grid(N2, N3, -L, 0.0), *lame(1000.0, 0.3))
-    new = plane(a, b, L, N2, N3)
-    assert abs(old.K - new.K).max() <= 1e-14 * abs(old.K).max()
-
-    def f(x2, x3):
-        return np.array([np.sin(x2) * x3, np.cos(x2) + x3**2])
-    assert np.abs(old.body_load(f) - new.body_load(f)).max() <= 1e-15
-    for e in ("top", "bottom", "left", "right"):
-        assert np.abs(old.edge_load(e, f) - new.edge_load(e, f)).max() <= 1e-15
-    U = np.random.default_rng(0).random(new.n_dofs)
-    assert np.allclose(old.cartesian(U), new.cartesian(U), atol=1e-14)
-    t0, t1 = old.traction_trace(U), new.traction_trace(U)
-    for k in ("T33", "T32", "shear"):
-        assert np.allclose(t0[k], t1[k], rtol=1e-12, atol=1e-10)
-    r0, r1 = old.reaction_traction(U), new.reaction_traction(U)
-    assert np.allclose(r0["normal"], r1["normal"], rtol=1e-12, atol=1e-10)
-    assert np.allclose(r0["tangential"], r1["tangential"], rtol=1e-12, atol=1e-10)
 
 
 def test_3d_stiffness_symmetric_and_positive_once_clamped():

@@ -5,10 +5,11 @@ import pytest
 import scipy.sparse.linalg as spl
 
 from helpers import observed_order
+from helpers import plane_chart as FoundationChart
+from helpers import plane_grid as Grid
 from mms import foundation_loads
-from shellfriction.foundation import ElasticBody, lame
-from shellfriction.geometry import Ellipse, FoundationChart
-from shellfriction.grid import Grid
+from shellfriction.elasticity import ElasticBody, lame
+from shellfriction.geometry import Ellipse
 
 LAM, MU = lame(1000.0, 0.25)
 
@@ -18,7 +19,7 @@ def body(a=2.0, b=2.0, L=1.0, N2=17, N3=7):
 
 
 def free_dofs(g):
-    bot = g.row(0)
+    bot = g.layer(0)
     return np.setdiff1d(np.arange(2 * g.n_nodes), np.concatenate([bot, bot + g.n_nodes]))
 
 
@@ -150,7 +151,7 @@ def test_overlying_body_manufactured_solution_second_order():
         ld = foundation_loads(2.0, 2.5, -h, lam, mu)
         F = (B.body_load(ld["f"]) + B.edge_load("bottom", ld["bottom"])
              + B.edge_load("right", ld["right"]) + B.edge_load("left", ld["left"]))
-        top = B.grid.row(-1)
+        top = B.grid.layer(-1)
         fr = np.setdiff1d(np.arange(B.n_dofs), np.concatenate([top, top + B.grid.n_nodes]))
         U = np.zeros(B.n_dofs)
         U[fr] = spl.spsolve(B.K[fr][:, fr].tocsc(), F[fr])

@@ -15,10 +15,71 @@ Tolerances against the numerical twins follow from their steps (|X̄| ≲ 4, mac
 import numpy as np
 import pytest
 
+from shellfriction.chart import FoundationChart as Chart
+from shellfriction.chart import numerical_chart_twin
 from shellfriction.errors import GeometryError, ParameterError
-from shellfriction.geometry import (HALF_PI, Circle, Ellipse, FormulaProfile, FoundationChart,
-                                    SplineProfile, ellipse_closed_form, numerical_christoffel,
-                                    numerical_metric, valid_b_range)
+from shellfriction.geometry import (HALF_PI, Circle, Ellipse, FormulaProfile, SplineProfile,
+                                    ellipse_closed_form, valid_b_range)
+from shellfriction.surfaces import CrossSection
+
+
+class FoundationChart:
+    """The dimension-general chart (:class:`shellfriction.chart.FoundationChart`) of a plane
+    profile, seen through the plane quantities these tests pin (g, Γ, √g, ψ̄₂ on (x², x³); the
+    curve's φ, κ, F_II22, H, ∇₂F_II22 at x²)."""
+
+    def __init__(self, profile, L):
+        self.profile = profile
+        self.ch = Chart(CrossSection(profile), L)
+
+    def _at(self, X2, X3):
+        return self.ch.at(np.array(np.broadcast_arrays(np.asarray(X2, float),
+                                                       np.asarray(X3, float))))
+
+    def metric(self, X2, X3):
+        return self._at(X2, X3).g
+
+    def metric_inverse(self, X2, X3):
+        return self._at(X2, X3).ginv
+
+    def sqrt_g(self, X2, X3):
+        return self._at(X2, X3).sqrt_g
+
+    def christoffel(self, X2, X3):
+        return self._at(X2, X3).Gamma
+
+    def psi(self, X2, X3):
+        return self.ch.psi(X2, X3)
+
+    def frame(self, x2):
+        return self.ch.frame(x2)
+
+    def X(self, *Y):
+        return self.ch.X(*Y)
+
+    def check(self, n=None):
+        return self.ch.check(n)
+
+    def condition_1(self, h, tol=0.25, n=None):
+        return self.ch.condition_1(h, tol, n)
+
+    def shell(self, x2):
+        S = self.ch.surface_chart.at(np.asarray(x2, float)[None])
+        return dict(phi=S.sqrt_a, FI=S.a[0, 0], FII=S.b[0, 0], FII_mixed=S.b_mixed[0, 0],
+                    Gamma=S.Gamma[0, 0, 0], nabla_FII=S.nabla_b[0, 0, 0], H=S.H, K=S.K,
+                    kappa=S.kappa[0])
+
+    def curve(self, x2):
+        return dict(kappa=self.shell(x2)["kappa"])
+
+
+def numerical_metric(X, X2, X3):
+    """The generic twin of :mod:`shellfriction.chart` (differences of the map X alone)."""
+    return numerical_chart_twin(X, np.array(np.broadcast_arrays(X2, X3), float))["g"]
+
+
+def numerical_christoffel(X, X2, X3):
+    return numerical_chart_twin(X, np.array(np.broadcast_arrays(X2, X3), float))["Gamma"]
 
 # (a, b, L): b = a, b > a and b < a, all admissible (check() passes)
 ELLIPSES = [(2.0, 2.0, 1.0), (2.0, 3.0, 1.0), (2.0, 1.6, 1.0), (3.0, 2.0, 1.0), (2.5, 4.0, 1.2)]
@@ -167,9 +228,9 @@ def _compare_profiles(chart, ref, rtol_curve, rtol_deriv):
 
 
 def test_formula_profile_reproduces_the_ellipse():
-    """8th/6th-order central differences: measured ≲ 1e-10 on everything (σ''' included)."""
+    """Exact symbolic derivatives: the formula ellipse equals the closed form to rounding."""
     chart = FoundationChart(FormulaProfile("2*sin(x)", "3*cos(x)"), 1.0)
-    _compare_profiles(chart, FoundationChart(Ellipse(2.0, 3.0), 1.0), 1e-9, 1e-8)
+    _compare_profiles(chart, FoundationChart(Ellipse(2.0, 3.0), 1.0), 1e-14, 1e-13)
     assert chart.check().kappa_max == pytest.approx(0.75, rel=1e-9)
 
 
@@ -302,8 +363,6 @@ def test_condition_1_accepts_its_own_stated_bound():
     """h = tol / max H (the bound that the error message states) is accepted despite rounding
     of h·κ/2; a hair above it is refused (regression: h = 1.0 on a = b = 2 was refused with
     'h*H = 0.25 exceeds tol 0.25')."""
-    from shellfriction.geometry import Ellipse, FoundationChart
-
     ch = FoundationChart(Ellipse(2.0, 2.0), 1.0)
     assert ch.condition_1(1.0, 0.25).ok
     assert not ch.condition_1(1.0 * (1 + 1e-9), 0.25).ok

@@ -1,12 +1,14 @@
-"""The structured grid: difference stencils (exactness, entries, convergence), trapezoid
-quadrature, ravel order and parameter validation."""
+"""The structured grid (:mod:`shellfriction.mesh`) in the plane: difference stencils
+(exactness, entries, convergence), trapezoid quadrature, ravel order and parameter
+validation."""
 
 import numpy as np
 import pytest
 
 from helpers import observed_order
+from helpers import plane_grid as Grid
 from shellfriction.errors import ParameterError
-from shellfriction.grid import Grid, diff_matrix, trapezoid_weights
+from shellfriction.mesh import diff_matrix, trapezoid_weights
 
 # derivative order -> polynomial degree on which every row (central and closures) is exact
 EXACT_DEGREE = {1: 2, 2: 3, 4: 5}
@@ -94,15 +96,15 @@ def field(X2, X3):
 
 @pytest.mark.parametrize("order", [1, 2, 4])
 def test_kronecker_operators_converge_at_second_order(order):
-    """Max-norm error over all nodes (boundary closures included) of Grid.D2()/D3() on a smooth
+    """Max-norm error over all nodes (boundary closures included) of D along x² and x³ on a smooth
     sin·exp field; log–log fit over four grids (h = 0.157 … 0.0196 in x²; the coarsest grid
     with h = 0.31 is still pre-asymptotic for D1's closure, local rate 1.69)."""
     hs, e2, e3 = [], [], []
     for n in (21, 41, 81, 161):
         g = Grid(n, n, -1.0, 0.5)
         f, d2, d3 = field(*g.mesh())
-        e2.append(np.abs(g.D2(order) @ f.ravel() - d2[order].ravel()).max())
-        e3.append(np.abs(g.D3(order) @ f.ravel() - d3[order].ravel()).max())
+        e2.append(np.abs(g.D(0, order) @ f.ravel() - d2[order].ravel()).max())
+        e3.append(np.abs(g.D(1, order) @ f.ravel() - d3[order].ravel()).max())
         hs.append(1.0 / (n - 1))
     p2, p3 = observed_order(hs, e2), observed_order(hs, e3)
     assert p2 >= 1.8, (order, p2, e2)
@@ -114,10 +116,10 @@ def test_kronecker_directions_act_on_the_right_axis():
     """D2 differentiates along x² only and D3 along x³ only (a field of x² alone has D3 = 0)."""
     g = Grid(9, 7, -1.0, 0.0)
     X2, X3 = g.mesh()
-    assert np.allclose(g.D3(1) @ (X2**2).ravel(), 0.0, atol=1e-12)
-    assert np.allclose(g.D2(1) @ (X3**2).ravel(), 0.0, atol=1e-12)
-    assert np.allclose(g.D2(1) @ (X2**2 * X3).ravel(), (2 * X2 * X3).ravel(), atol=1e-12)
-    assert np.allclose(g.D3(2) @ (X2 * X3**2).ravel(), (2 * X2).ravel(), atol=1e-11)
+    assert np.allclose(g.D(1, 1) @ (X2**2).ravel(), 0.0, atol=1e-12)
+    assert np.allclose(g.D(0, 1) @ (X3**2).ravel(), 0.0, atol=1e-12)
+    assert np.allclose(g.D(0, 1) @ (X2**2 * X3).ravel(), (2 * X2 * X3).ravel(), atol=1e-12)
+    assert np.allclose(g.D(1, 2) @ (X2 * X3**2).ravel(), (2 * X2).ravel(), atol=1e-11)
 
 
 # --------------------------------------------------------------------------- quadrature
@@ -126,12 +128,12 @@ def test_trapezoid_weights_exact_on_linear_functions():
     g = Grid(7, 5, -1.0, 0.25)
     X2, X3 = g.mesh()
     lin = 0.3 + 2.0 * X2 - 1.5 * X3 + 0.7 * X2 * X3         # bilinear: exact as well
-    a2, b2, a3, b3 = g.x2_min, g.x2_max, g.x3_min, g.x3_max
+    (a2, a3), (b2, b3) = g.lower, g.upper
     exact = (0.3 * (b2 - a2) * (b3 - a3) + (b2**2 - a2**2) * (b3 - a3)
              - 0.75 * (b2 - a2) * (b3**2 - a3**2) + 0.7 * (b2**2 - a2**2) * (b3**2 - a3**2) / 4)
     assert np.sum(g.weights() * lin) == pytest.approx(exact, rel=1e-13, abs=1e-13)
-    assert g.weights2().sum() == pytest.approx(np.pi, rel=1e-14)
-    assert g.weights3().sum() == pytest.approx(1.25, rel=1e-14)
+    assert g.weights_along(0).sum() == pytest.approx(np.pi, rel=1e-14)
+    assert g.weights_along(1).sum() == pytest.approx(1.25, rel=1e-14)
     assert g.weights().shape == (7, 5)
 
 
@@ -160,11 +162,11 @@ def test_ravel_order_rows_and_dofs():
             k = g.node(i2, i3)
             assert k == i2 * 4 + i3
             assert flat[k] == f[i2, i3]
-    assert np.array_equal(g.row(-1), g.row(3)) and np.array_equal(g.row(-1), np.arange(6) * 4 + 3)
-    assert np.all(X3.ravel()[g.row(-1)] == 0.0) and np.all(X3.ravel()[g.row(0)] == -1.0)
-    assert np.array_equal(X2.ravel()[g.row(-1)], g.x2)       # in x² order
-    assert np.array_equal(g.dofs(g.row(0), 0), g.row(0))
-    assert np.array_equal(g.dofs(g.row(0), 1), g.row(0) + 24)
+    assert np.array_equal(g.layer(-1), g.layer(3)) and np.array_equal(g.layer(-1), np.arange(6) * 4 + 3)
+    assert np.all(X3.ravel()[g.layer(-1)] == 0.0) and np.all(X3.ravel()[g.layer(0)] == -1.0)
+    assert np.array_equal(X2.ravel()[g.layer(-1)], g.x2)       # in x² order
+    assert np.array_equal(g.dofs(g.layer(0), 0), g.layer(0))
+    assert np.array_equal(g.dofs(g.layer(0), 1), g.layer(0) + 24)
     assert g.n_nodes == 24 and g.dx2 == pytest.approx(np.pi / 5) and g.dx3 == pytest.approx(1 / 3)
     # a (2, N2, N3) displacement field: U = u.reshape(-1), DOF c*N2*N3 + i2*N3 + i3
     u = np.arange(48.0).reshape(2, 6, 4)
@@ -172,10 +174,12 @@ def test_ravel_order_rows_and_dofs():
 
 
 @pytest.mark.parametrize("kw,name", [
-    (dict(N2=4, N3=5), "N2"), (dict(N2=5.0, N3=5), "N2"), (dict(N2=True, N3=5), "N2"),
-    (dict(N2=9, N3=2), "N3"), (dict(N2=9, N3="7"), "N3"), (dict(N2=9, N3=-3), "N3"),
+    (dict(N2=1, N3=5), "N2"), (dict(N2=5.0, N3=5), "N2"), (dict(N2=True, N3=5), "N2"),
+    (dict(N2=9, N3=1), "N3"), (dict(N2=9, N3="7"), "N3"), (dict(N2=9, N3=-3), "N3"),
 ])
 def test_bad_sizes_raise_parameter_error_naming_them(kw, name):
+    """The grid needs integers >= 2 per axis; the models' own minimum sizes (N2 >= 5, N3 >= 3)
+    are the case's (tests/test_config.py)."""
     with pytest.raises(ParameterError, match=f"'{name}'") as exc:
         Grid(x3_min=-1.0, x3_max=0.0, **kw)
     assert exc.value.name == name

@@ -23,7 +23,8 @@ import pytest
 
 from shellfriction import atomic, config, io, netcdf_io, provenance, shell_model, two_body
 from shellfriction.errors import ParameterError, ShellFrictionError, SolverError
-from shellfriction.geometry import Ellipse, FoundationChart
+from helpers import plane_chart as FoundationChart
+from shellfriction.geometry import Ellipse
 from shellfriction.results import SolverInfo
 
 xr = pytest.importorskip("xarray")
@@ -214,7 +215,7 @@ def test_every_variable_has_units_and_long_name(request, tmp_path, which):
     p = io.write_netcdf(res, tmp_path / "r.nc")
     with xr.open_dataset(p, engine=io.netcdf_engine()) as ds:
         names = list(ds.variables)
-        assert len(names) == (18 if res.model == "shell" else 28)
+        assert len(names) == (19 if res.model == "shell" else 28)
         for name in names:
             attrs = ds[name].attrs
             assert isinstance(attrs.get("units"), str) and attrs["units"].strip(), name
@@ -256,6 +257,9 @@ def test_parameters_carry_units(model_a):
     for key, unit in config.UNITS.items():
         assert key in model_a.parameters
         assert units[key] == netcdf_io.cf_units(unit)
+        if model_a.parameters[key] is None:          # e.g. a_end: "the same as a" (JSON null)
+            assert f"param_{key}" not in a and json.loads(a["parameters"])[key] is None
+            continue
         assert a[f"param_{key}_units"] == units[key]
         assert a[f"param_{key}"] == model_a.parameters[key]
     assert units["tau_0"] == "N m-2" and units["E_bar"] == "Pa" and units["nu_F"] == "1"
@@ -281,7 +285,9 @@ def test_global_attributes_and_provenance(model_b, tmp_path):
     assert prov["numpy"] == np.__version__ and prov["scipy"] == dist_version("scipy")
     s = prov["solver"]
     assert s["method"] == model_b.solver.method and s["status"] == "converged"
-    assert s["tol"] == model_b.extra["tol"] and s["linear_solver"] in ("superlu", "pardiso")
+    from shellfriction.solvers.linear import available_backends
+
+    assert s["tol"] == model_b.extra["tol"] and s["linear_solver"] in available_backends()
     assert a["provenance_solver_method"] == model_b.solver.method
     assert a["provenance_python"] == prov["python"]
     assert ("provenance_git_revision" in a) == (prov["git_revision"] is not None)

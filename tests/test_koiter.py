@@ -1,15 +1,14 @@
 """The dimension-general Koiter shell on a grid face (:class:`shellfriction.shell.KoiterShell`):
-the plane case equals the plane code, exact plane-strain reduction, symmetry, no spurious
-zero-energy modes, rigid motions on a doubly curved surface."""
+the plane case equals the explicit plane formulas, exact plane-strain reduction, symmetry, no
+spurious zero-energy modes, rigid motions on a doubly curved surface."""
 
 import numpy as np
 import pytest
 
 from helpers import observed_order
 from shellfriction.geometry import Ellipse
-from shellfriction.geometry import FoundationChart as PlaneChart
-from shellfriction.mesh import StructuredGrid
-from shellfriction.shell import KoiterShell, Shell
+from shellfriction.mesh import StructuredGrid, diff_matrix, neumann_first, neumann_second
+from shellfriction.shell import KoiterShell
 from shellfriction.surfaces import CrossSection, Extruded, Limb, SurfaceChart
 
 HALF_PI = 0.5 * np.pi
@@ -21,18 +20,49 @@ def face_grid(surface, shape):
     return StructuredGrid(shape, lo, hi, surface.names)
 
 
+def ellipse_curve(a, b, x):
+    """φ, φ', κ, F_II22 = -κφ², ∇₂F_II22 = 3abφ'/φ² of the ellipse (closed forms)."""
+    s_, c = np.sin(x), np.cos(x)
+    phi = np.sqrt(b * b * s_ * s_ + a * a * c * c)
+    dphi = (b * b - a * a) * s_ * c / phi
+    return phi, dphi, a * b / phi**3, -a * b / phi, 3 * a * b * dphi / phi**2
+
+
 @pytest.mark.parametrize("a,b", [(2.0, 2.0), (2.0, 2.7), (3.0, 2.0)])
-def test_plane_shell_equals_the_plane_code(a, b):
-    N = 31
-    old = Shell(PlaneChart(Ellipse(a, b), 1.0), N, 8000.0, 0.25, 0.125)
+def test_plane_shell_equals_the_explicit_plane_formulas(a, b):
+    """m = 1: the generic strains reduce to the plane formulas of the shell module's docstring,
+    ε²₂ = ∂₂u² + (φ'/φ)u² + κu³ at the cell midpoints (P1: the difference and the average of
+    the end values) and ρ²₂ = [∂₂₂u³ - (φ'/φ)∂₂u³ - κ²φ²u³ + 2F_II22(∂₂u² + (φ'/φ)u²)
+    + ∇₂F_II22 u²]/φ² at the nodes (the stencils with the end condition ∂₂u³ = 0), and the
+    stiffness is their weighted Gram matrix Λh φΔ and Λh³/3 φ × trapezoid."""
+    N, E, nu, h = 31, 8000.0, 0.25, 0.125
     surf = CrossSection(Ellipse(a, b))
-    new = KoiterShell(SurfaceChart(surf), face_grid(surf, (N,)), 8000.0, 0.25, 0.125)
-    assert abs(old.K - new.K).max() <= 1e-14 * abs(old.K).max()
-    assert np.abs(old.load(1.0, 2.0, -0.3) - new.load(1.0, 2.0, -0.3)).max() <= 1e-15
-    w = np.random.default_rng(0).random(2 * N)
-    st0, st1 = old.strains(w), new.strains(w)
-    phi_m = np.sqrt(new._mpoints[0].a[0, 0])
-    assert np.allclose(st1["eps"][0, 0] / phi_m**2, st0["eps"], rtol=1e-12, atol=1e-12)
+    S = KoiterShell(SurfaceChart(surf), face_grid(surf, (N,)), E, nu, h)
+    x = S.grid.x2
+    dx = S.grid.dx2
+    w = np.random.default_rng(0).standard_normal(2 * N)
+    u2, u3 = w[:N], w[N:]
+    xm = 0.5 * (x[1:] + x[:-1])
+    phm, dphm, kam, _, _ = ellipse_curve(a, b, xm)
+    avg = lambda v: 0.5 * (v[1:] + v[:-1])                           # noqa: E731
+    eps = np.diff(u2) / dx + dphm / phm * avg(u2) + kam * avg(u3)
+    ph, dph, ka, F, dF = ellipse_curve(a, b, x)
+    D1, D1N, D2N = (diff_matrix(N, dx, 1), neumann_first(N, dx), neumann_second(N, dx))
+    G = dph / ph
+    rho = (D2N @ u3 - G * (D1N @ u3) - ka**2 * ph**2 * u3 + 2 * F * (D1 @ u2 + G * u2)
+           + dF * u2) / ph**2
+    st = S.strains(w)
+    np.testing.assert_allclose(st["eps"][0, 0] / phm**2, eps, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(st["rho"][0, 0] / ph**2, rho, rtol=1e-12,
+                               atol=1e-12 * np.abs(rho).max())
+    Lam = E / (1 - nu**2)
+    trap = np.full(N, dx)
+    trap[[0, -1]] *= 0.5
+    J = 0.5 * Lam * (h * np.sum(eps**2 * phm * dx) + h**3 / 3 * np.sum(rho**2 * ph * trap))
+    assert 0.5 * w @ S.K @ w == pytest.approx(J, rel=1e-12)
+    f = S.load(1.0, 2.0, -0.3)
+    assert f[0] == pytest.approx(-h * 1.0 * ph[0]) and f[N - 1] == pytest.approx(h * 2.0 * ph[-1])
+    np.testing.assert_allclose(f[N:], h * -0.3 * ph * trap, rtol=1e-14)
 
 
 def test_cylinder_reduces_exactly_to_the_plane_shell():

@@ -7,7 +7,8 @@ argument -- and each import of another package module must be permitted by :data
 
 Layers, lowest first::
 
-    errors -> expr -> geometry -> grid -> materials (foundation, shell, friction) -> solvers/*
+    errors -> expr -> geometry (geometry, surfaces, chart) -> grid (mesh)
+      -> materials (elasticity, shell, friction) -> solvers/*
       -> models (shell_model, two_body) -> compare -> data (config, results, io)
       -> apps (sweep, plot, paper) -> api -> package (__init__: the facade) -> cli
 
@@ -49,9 +50,8 @@ GROUP_OF_MODULE = {
     "errors": "errors",
     "expr": "expr",
     "geometry": "geometry", "surfaces": "geometry", "chart": "geometry",
-    "grid": "grid", "mesh": "grid",
-    "elasticity": "materials",
-    "foundation": "materials", "shell": "materials", "friction": "materials",
+    "mesh": "grid",
+    "elasticity": "materials", "shell": "materials", "friction": "materials",
     "shell_model": "models", "two_body": "models", "resources": "models",
     "compare": "compare",
     "config": "config", "results": "results", "io": "io",
@@ -217,8 +217,8 @@ def test_checker_sees_the_real_imports():
     edges = {(a, b) for a, b, _ in import_edges(PKG_DIR)}
     assert ("cli", "errors") in edges                   # module level, relative
     assert ("api", "shell_model") in edges              # function level, `from . import x`
-    assert ("shell_model", "solvers.friction_qp") in edges
-    assert ("solvers.friction_qp", "errors") in edges   # `from ..errors import ...`
+    assert ("shell_model", "solvers.cone") in edges
+    assert ("solvers.cone", "errors") in edges          # `from ..errors import ...`
     assert ("verification.cartesian_fem", "geometry") in edges   # absolute
     assert ("package", "api") not in edges and ("", "api") in edges
 
@@ -239,25 +239,27 @@ def test_rule_table_is_layered():
 _HIGH = ("shell_model", "two_body", "compare", "sweep", "io", "plot", "cli", "api", "paper",
          "config", "")
 _FORBIDDEN = (
-    [(low, high) for low in ("errors", "geometry", "grid") for high in
-     ("grid", "foundation", "shell", "friction", "solvers.sparse", "results", *_HIGH)
+    [(low, high) for low in ("errors", "geometry", "surfaces", "chart", "mesh") for high in
+     ("mesh", "elasticity", "shell", "friction", "solvers.linear", "results", *_HIGH)
      if LAYERS.index(LAYER_OF_GROUP[group_of(low)])
      < LAYERS.index(LAYER_OF_GROUP[group_of(high)])]
-    + [("errors", "geometry"), ("geometry", "grid")]
-    + [(m, high) for m in ("foundation", "shell", "friction") for high in _HIGH]
-    + [("solvers.sparse", m) for m in ("geometry", "grid", "foundation", "shell", "friction",
+    + [("errors", "geometry"), ("geometry", "mesh"), ("chart", "mesh")]
+    + [(m, high) for m in ("elasticity", "shell", "friction") for high in _HIGH]
+    + [("solvers.linear", m) for m in ("geometry", "mesh", "elasticity", "shell", "friction",
                                        "shell_model", "results", "config", "")]
     + [(m, high) for m in ("shell_model", "two_body") for high in
        ("compare", "sweep", "io", "plot", "cli", "api", "paper")]
-    + [(m, "cli") for m in GROUP_OF_MODULE if m != "cli"]
-    + [("verification.cartesian_fem", m) for m in ("errors", "grid", "foundation",
-                                                   "solvers.sparse", "shell_model", "config")]
+    + [(m, "cli") for m in GROUP_OF_MODULE if GROUP_OF_MODULE[m] != "cli"]
+    + [("verification.cartesian_fem", m) for m in ("errors", "mesh", "elasticity",
+                                                   "solvers.linear", "shell_model", "config")]
 )
-_PERMITTED = [("solvers.friction_qp", "solvers.sparse"), ("solvers.friction_qp", "errors"),
+_PERMITTED = [("solvers.cone", "solvers.lcp"), ("solvers.cone", "errors"),
               ("shell_model", "results"), ("two_body", "results"), ("compare", "results"),
               ("shell_model", "solvers.newton"), ("verification.cartesian_fem", "geometry"),
               ("io", "results"), ("sweep", "config"), ("api", "sweep"), ("cli", "api"),
-              ("cli", ""), ("", "api"), ("grid", "geometry"), ("foundation", "grid")]
+              ("cli", ""), ("", "api"), ("mesh", "geometry"), ("elasticity", "mesh"),
+              ("chart", "surfaces"), ("surfaces", "expr"), ("verification.cartesian_fem",
+                                                           "chart")]
 
 
 @pytest.mark.parametrize("importer, imported", _FORBIDDEN)
@@ -275,29 +277,29 @@ _SYNTHETIC = {
     "__init__.py": "from .api import solve\n",
     "errors.py": "from . import __version__\n",                        # the package root
     "geometry.py": "import math\n\ndef f():\n    from .cli import main\n    return main\n",
-    "grid.py": "import numpy as np\nimport shellfriction.sweep\n",
-    "foundation.py": "from shellfriction import config\nfrom .grid import Grid\n",
+    "mesh.py": "import numpy as np\nimport shellfriction.sweep\n",
+    "elasticity.py": "from shellfriction import config\nfrom .mesh import Grid\n",
     "results.py": "import numpy\n",
     "shell_model.py": ("from .results import Result\nfrom .solvers.qp import solve\n"
                        "class M:\n    def run(self):\n        if True:\n"
                        "            from . import io\n"),
     "two_body.py": "import importlib\nio = importlib.import_module('shellfriction.plot')\n",
     "solvers/__init__.py": "",
-    "solvers/qp.py": ("from ..geometry import Ellipse\nfrom . import sparse\n"
+    "solvers/qp.py": ("from ..geometry import Ellipse\nfrom . import linear\n"
                       "from ..errors import E\n"),
-    "solvers/sparse.py": "from .. import errors\n",
+    "solvers/linear.py": "from .. import errors\n",
     "verification/__init__.py": "",
     "verification/fem.py": ("from shellfriction.geometry import Ellipse\n"
-                            "from shellfriction.grid import Grid\n"),
+                            "from shellfriction.mesh import Grid\n"),
     "api.py": "from .config import Case\n\ndef solve():\n    from .cli import main\n",
     "cli.py": "from . import api\nfrom .sweep import sweep\n",
     "config.py": "", "io.py": "", "plot.py": "", "sweep.py": "",
     "newmod.py": "from .errors import E\n",                              # unclassified
 }
 _EXPECTED = {                          # (importer, imported) of every violation planted above
-    ("errors", ""), ("geometry", "cli"), ("grid", "sweep"), ("foundation", "config"),
+    ("errors", ""), ("geometry", "cli"), ("mesh", "sweep"), ("elasticity", "config"),
     ("shell_model", "io"), ("two_body", "plot"), ("solvers.qp", "geometry"),
-    ("verification.fem", "grid"), ("api", "cli"),
+    ("verification.fem", "mesh"), ("api", "cli"),
 }
 
 
@@ -321,16 +323,16 @@ def test_checker_catches_synthetic_violations(tmp_path):
                for line in found)
     assert any("geometry.py:4: geometry (geometry) imports cli (cli)" in line for line in found)
     # the permitted imports of the same files are not reported
-    assert not any(" imports results " in line or " imports solvers.sparse " in line
+    assert not any(" imports results " in line or " imports solvers.linear " in line
                    for line in found)
 
 
 def test_checker_passes_a_clean_package(tmp_path):
     clean = {k: v for k, v in _SYNTHETIC.items() if k != "newmod.py"}
     clean.update({"errors.py": "", "geometry.py": "from .errors import E\n",
-                  "grid.py": "from . import geometry\n", "foundation.py": "from .grid import G\n",
+                  "mesh.py": "from . import geometry\n", "elasticity.py": "from .mesh import G\n",
                   "shell_model.py": "from .results import R\nfrom .solvers import qp\n",
-                  "two_body.py": "", "solvers/qp.py": "from . import sparse\n",
+                  "two_body.py": "", "solvers/qp.py": "from . import linear\n",
                   "verification/fem.py": "from shellfriction.geometry import Ellipse\n",
                   "api.py": "from .config import Case\n"})
     assert find_violations(_write_package(tmp_path, clean)) == []

@@ -7,12 +7,29 @@ import pytest
 import scipy.sparse.linalg as spl
 
 from helpers import observed_order
+from helpers import plane_chart as FoundationChart
 from mms import foundation_loads, shell_loads
 from shellfriction import shell_model
-from shellfriction.foundation import lame
-from shellfriction.geometry import Ellipse, FoundationChart
-from shellfriction.grid import trapezoid_weights
-from shellfriction.shell import Shell, shell_modulus
+from shellfriction.elasticity import lame
+from shellfriction.geometry import Ellipse
+from shellfriction.mesh import StructuredGrid, trapezoid_weights
+from shellfriction.shell import KoiterShell, shell_modulus
+
+
+def Shell(chart, N, E, nu, h):
+    """The Koiter shell on the contact curve of a plane chart, N nodes."""
+    g = StructuredGrid((N,), (-0.5 * np.pi,), (0.5 * np.pi,), ("x2",))
+    return KoiterShell(chart.surface_chart, g, E, nu, h)
+
+
+def physical_membrane(S, w):
+    """ε²₂ = ε₂₂/φ² at the membrane points (the cell midpoints)."""
+    return S.strains(w)["eps"][0, 0] / S._mpoints[0].a[0, 0]
+
+
+def physical_bending(S, w):
+    """ρ²₂ = ρ₂₂/φ² at the nodes."""
+    return S.strains(w)["rho"][0, 0] / S.nodal.a[0, 0]
 
 
 def make_case(**kw):
@@ -43,13 +60,13 @@ def test_rigid_motions_of_the_shell_cost_no_energy_in_the_limit():
     hs, em, eb = [], [], []
     for N in (41, 81, 161):
         S = Shell(ch, N, 8000.0, 0.25, 0.125)
-        T, Nn = ch.frame(S.x2)
-        phi = ch.shell(S.x2)["phi"]
+        x2 = S.grid.x2
+        T, Nn = ch.frame(x2)
+        phi = ch.psi(x2, 0 * x2)[0]
         w = np.concatenate([(0.3 * T[0] + 1.0 * T[1]) / phi, 0.3 * Nn[0] + 1.0 * Nn[1]])
-        st = S.strains(w)
-        hs.append(S.dx)
-        em.append(np.abs(st["eps"]).max())
-        eb.append(np.abs(st["rho"][1:-1]).max())
+        hs.append(S.grid.dx2)
+        em.append(np.abs(physical_membrane(S, w)).max())
+        eb.append(np.abs(physical_bending(S, w)[1:-1]).max())
     assert observed_order(hs, em) >= 1.8, em
     assert observed_order(hs, eb) >= 1.8, eb
 

@@ -6,7 +6,9 @@ import scipy.sparse as sp
 
 from test_shell import make_case
 from shellfriction import shell_model
-from shellfriction.solvers.friction_qp import solve_friction_qp
+from shellfriction.solvers.cone import ConeProblem, solve_cone
+from shellfriction.solvers.linear import factorize
+from shellfriction.solvers.lcp import solve_lcp_nnls
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +36,7 @@ def test_kkt_conditions_of_the_discrete_solution(fig4_coarse):
     mu[act] = mu_a
     assert np.abs(mu * r).max() <= 1e-12 * fs * np.abs(u).max()   # complementarity
     # the states are the active set, and the solver's multipliers agree
-    assert np.array_equal(res.contact["state"].astype(bool), act.reshape(-1, 2).any(1))
+    assert np.array_equal(res.contact["state"] > 0, act.reshape(-1, 2).any(1))
     np.testing.assert_allclose(res.contact["multiplier"], mu.reshape(-1, 2).sum(1),
                                atol=1e-8 * fs)
     assert act.sum() > 0 and (~act).sum() > 0
@@ -126,24 +128,26 @@ def test_unequal_tractions_break_symmetry_towards_the_stronger_end():
     assert abs(u2[-1]) > abs(u2[0])
 
 
-def test_active_set_matches_dense_nnls_and_clarabel():
-    """The default solver, the dense exact LCP (Lawson–Hanson) and an interior-point library
-    (clarabel) agree on a small grid."""
+def test_solution_matches_dense_nnls_and_clarabel():
+    """The package's solve, an exact dense LCP on the full system built here (W = G K⁻¹ Gᵀ,
+    Lawson–Hanson NNLS) and an interior-point library (clarabel) on the full sparse QP agree on
+    a small grid; so do the condensed cone backends (polyhedral active set, semismooth Newton
+    on the SOC, clarabel)."""
     clarabel = pytest.importorskip("clarabel")
     case = make_case(N2=31, N3=9)
     sys_ = shell_model.assemble(case)
-    a = solve_friction_qp(sys_.K, sys_.f, sys_.G, method="active-set")
-    b = solve_friction_qp(sys_.K, sys_.f, sys_.G, method="nnls")
-    contact, interior = sys_.orderings()
-    c = solve_friction_qp(sys_.K, sys_.f, sys_.G, contact=contact, interior_order=interior)
-    assert c.method.startswith("condensed")
-    scale = np.abs(a.u).max()
-    np.testing.assert_allclose(a.u, b.u, atol=1e-11 * scale)
-    np.testing.assert_allclose(a.u, c.u, atol=1e-10 * scale)
-    np.testing.assert_array_equal(a.active, b.active)
-    np.testing.assert_array_equal(a.active, c.active)
+    res = shell_model.solve(case)
+    u_pkg = res.u.reshape(-1)[sys_.free]
+    K, f, G = sys_.K.toarray(), sys_.f, sys_.G.toarray()
+    u0 = np.linalg.solve(K, f)
+    W = G @ np.linalg.solve(K, G.T)
+    mu = solve_lcp_nnls(G @ u0, W)
+    u_lcp = u0 - np.linalg.solve(K, G.T @ mu)
+    scale = np.abs(u_lcp).max()
+    np.testing.assert_allclose(u_pkg, u_lcp, atol=1e-10 * scale)
+    np.testing.assert_array_equal(res.contact["state"] > 0, (mu > 0).reshape(-1, 2).any(1))
     # clarabel on the scaled problem (u = s w, unit-size data), upper triangle of P
-    sc = np.abs(a.u_bonded).max()
+    sc = np.abs(u0).max()
     Ks = sys_.K * sc * sc
     kn = abs(Ks).max()
     P = sp.csc_matrix(sp.triu(Ks / kn))
@@ -157,17 +161,25 @@ def test_active_set_matches_dense_nnls_and_clarabel():
     assert str(sol.status) == "Solved"
     uc = np.array(sol.x) * sc
     zc = np.array(sol.z) * kn / sc
-    assert np.abs(uc - a.u).max() <= 1e-8 * scale
-    assert np.abs(zc - a.mu).max() <= 1e-6 * np.abs(a.mu).max()
+    assert np.abs(uc - u_lcp).max() <= 1e-8 * scale
+    assert np.abs(zc - mu).max() <= 1e-6 * np.abs(mu).max()
+    # the condensed problem through every cone backend
+    F = factorize(sys_.K, "superlu", schur=sys_.contact, structure=sys_.structure())
+    prob = ConeProblem(F.schur(), F.condensed_rhs(sys_.f), sys_.C, sys_.dims)
+    ws = {b: solve_cone(prob, b).w for b in ("lcp", "ssn", "clarabel")}
+    wref = u_lcp[sys_.contact]
+    for b, w in ws.items():
+        tol = 1e-8 if b == "clarabel" else 1e-10
+        assert np.abs(w - wref).max() <= tol * scale, b
 
 
-def test_condensed_schur_complement_equals_the_dense_one():
-    """The trailing block of the contact-last factorisation is K_cc - K_ci K_ii⁻¹ K_ic."""
-    from shellfriction.solvers.schur import CondensedFactor
-
+@pytest.mark.parametrize("backend", ["superlu", "multifrontal"])
+def test_condensed_schur_complement_equals_the_dense_one(backend):
+    """The Schur complement the model condenses on is K_cc - K_ci K_ii⁻¹ K_ic."""
     sys_ = shell_model.assemble(make_case(N2=21, N3=7, b=2.6))
-    contact, interior = sys_.orderings()
-    S = CondensedFactor(sys_.K, interior, contact).schur()
+    contact = sys_.contact
+    interior = np.setdiff1d(np.arange(sys_.K.shape[0]), contact)
+    S = factorize(sys_.K, backend, schur=contact, structure=sys_.structure()).schur()
     K = sys_.K.toarray()
     Kcc, Kci, Kii = K[np.ix_(contact, contact)], K[np.ix_(contact, interior)], K[np.ix_(interior, interior)]
     S_ref = Kcc - Kci @ np.linalg.solve(Kii, Kci.T)

@@ -13,8 +13,7 @@ import pytest
 
 from shellfriction.chart import FoundationChart, numerical_chart_twin
 from shellfriction.errors import GeometryError, ParameterError
-from shellfriction.geometry import Ellipse
-from shellfriction.geometry import FoundationChart as PlaneChart
+from shellfriction.geometry import Ellipse, ellipse_closed_form
 from shellfriction.surfaces import (CrossSection, Extruded, Limb, Surface, SurfaceChart,
                                     numerical_surface_twin)
 
@@ -145,20 +144,20 @@ def test_limb_reduces_to_the_cylinder_and_its_axes():
 
 
 @pytest.mark.parametrize("a,b,L", [(2.0, 2.0, 1.0), (2.0, 3.0, 1.0), (3.0, 2.0, 1.2)])
-def test_plane_chart_equals_the_plane_geometry(a, b, L):
-    """m = 1: the generic chart equals the plane chart's closed formulas (g₂₂ = ψ̄₂², Γ, √g)."""
+def test_plane_chart_equals_the_paper_closed_forms(a, b, L):
+    """m = 1: the generic chart (pointwise and on a tensor grid) equals the paper's closed forms
+    for the ellipse: g₂₂ = ψ̄₂², ψ̄₂ = φ + x³ab/φ², Γ²₂₂, Γ²₂₃, Γ³₂₂, √g = ψ̄₂."""
     x2 = np.linspace(-HALF_PI, HALF_PI, 11)
     x3 = np.linspace(-L, 0.4, 6)
     X2, X3 = np.meshgrid(x2, x3, indexing="ij")
-    old = PlaneChart(Ellipse(a, b), L)
+    cf = ellipse_closed_form(a, b, X2, X3)
     new = FoundationChart(CrossSection(Ellipse(a, b)), L)
-    G = new.at(np.array([X2, X3]))
-    T = new.on_tensor_grid([x2, x3])
-    for Gx in (G, T):
-        assert np.abs(Gx.g - old.metric(X2, X3)).max() <= 1e-13 * 16
-        assert np.abs(Gx.Gamma - old.christoffel(X2, X3)).max() <= 1e-13 * 16
-        assert np.abs(Gx.sqrt_g - old.sqrt_g(X2, X3)).max() <= 1e-13 * 4
-        assert np.abs(Gx.X - old.X(X2, X3)).max() <= 1e-14 * 8
+    for G in (new.at(np.array([X2, X3])), new.on_tensor_grid([x2, x3])):
+        assert np.abs(G.g[0, 0] - cf["psi"] ** 2).max() <= 1e-13 * 16
+        assert np.abs(G.Gamma[0, 0, 0] - cf["G222"]).max() <= 1e-13
+        assert np.abs(G.Gamma[0, 0, 1] - cf["G223"]).max() <= 1e-13
+        assert np.abs(G.Gamma[1, 0, 0] - cf["G322"]).max() <= 1e-13 * 4
+        assert np.abs(G.sqrt_g - cf["psi"]).max() <= 1e-13 * 4
     new.check()
 
 

@@ -8,7 +8,8 @@ import scipy.sparse as sp
 
 from shellfriction import two_body as tb
 from shellfriction.errors import ConvergenceError
-from shellfriction.geometry import Ellipse, FoundationChart
+from helpers import plane_chart as FoundationChart
+from shellfriction.geometry import Ellipse
 from shellfriction.solvers.newton import newton
 
 SMALL = dict(N2=41, N3=11, N3_body=5)
@@ -276,7 +277,7 @@ def test_body_force_is_the_same_load_as_in_model_a():
     """Model A and Model B load the body with the same f₀³: their nodal normal loads agree
     (trapezoid on the shell vs Q1 consistent load summed over the body's thickness), and the
     Cartesian resultant of Model B's nodal loads converges to h f₀³ ∫ φ N dx² at second order."""
-    from shellfriction.shell import Shell
+    from test_shell import Shell
 
     errs = []
     for N2 in (41, 81):

@@ -43,6 +43,8 @@ CONTACT_META = {
                        f"curve, {_PER_AREA} (along the unit tangent)"),
         "traction_N": ("N m-2", "normal traction of the friction constraint on the contact "
                        f"curve, {_PER_AREA} (along the outward normal)"),
+        "area": ("m", "arc length of the contact curve carried by the node (trapezoid weight "
+                 "times |sigma'|), per metre of cylinder: the area weight of the node"),
     },
     "two-body": _COMMON | {
         "v2": ("rad", "contravariant tangential displacement v^2 of the overlying body on the "

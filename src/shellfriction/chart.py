@@ -77,9 +77,17 @@ class FoundationChart:
         hess[:, :m, m] = S.dN[ex]
         hess[:, m, :m] = S.dN[ex]
         g = np.einsum("ci...,cj...->ij...", base, base)
+        # exact identities of X̄ = σ + x³N (N unit, N ⊥ ∂_ασ, N ⊥ ∂_αN): g_α3 = 0, g_33 = 1
+        g[:m, m] = g[m, :m] = 0.0
+        g[m, m] = 1.0
         ginv = _inv(g.reshape(d, d, -1)).reshape(g.shape)
+        ginv[:m, m] = ginv[m, :m] = 0.0
+        ginv[m, m] = 1.0
         contra = np.einsum("kl...,cl...->ck...", ginv, base)        # g^k
         Gamma = np.einsum("ck...,cij...->kij...", contra, hess)
+        # and Γ^k_33 = 0 (∂₃g₃ = 0), Γ³_α3 = Γ³_3α = N·∂_αN = 0
+        Gamma[:, m, m] = 0.0
+        Gamma[m, :m, m] = Gamma[m, m, :m] = 0.0
         X = S.sigma[ex] + t * S.N[ex]
         sqrt_g = np.sqrt(_det(g.reshape(d, d, -1))).reshape(g.shape[2:])
         return ChartGeometry(X=X, base=base, g=g, ginv=ginv, sqrt_g=sqrt_g, Gamma=Gamma,
@@ -114,15 +122,37 @@ class FoundationChart:
         return ChartGeometry(X=r(G.X), base=r(G.base), g=r(G.g), ginv=r(G.ginv),
                              sqrt_g=r(G.sqrt_g), Gamma=r(G.Gamma), surface=G.surface)
 
-    def X(self, Y) -> np.ndarray:
-        """Physical positions σ + x³N, (d, ...)."""
-        Y = np.asarray(Y, float)
+    def X(self, *Y) -> np.ndarray:
+        """Physical positions σ + x³N, (d, ...), of points given as one (d, ...) array or as d
+        coordinate arrays (``X(x2, x3)`` in the plane)."""
+        Y = np.asarray(Y[0], float) if len(Y) == 1 else np.array(np.broadcast_arrays(*Y), float)
         Yf = Y.reshape(self.d, -1)
         s0, s1, _, _ = self.surface.jets(Yf[:self.m])
         return (s0 + Yf[self.m] * unit_normal(s1)).reshape(Y.shape)
 
+    # ------------------------------------------------------------------------ plane helpers
+    def frame(self, x2):
+        """Plane case: the unit tangent T = ∂₂X̄/ψ̄₂ and the outward normal N at x², each (2, n)."""
+        self._plane_only("frame")
+        s1 = self.surface.jets(np.atleast_2d(np.asarray(x2, float).ravel()))[1]
+        t = s1[:, 0]
+        return t / np.sqrt(np.sum(t * t, axis=0)), unit_normal(s1)
+
+    def psi(self, x2, x3):
+        """Plane case: ψ̄₂ = √g₂₂ = φ(1 + x³κ) with ∂₂ψ̄₂ = Γ²₂₂ψ̄₂ and ∂₃ψ̄₂ = Γ²₂₃ψ̄₂, each of
+        the broadcast shape of (x2, x3)."""
+        self._plane_only("psi")
+        x2, x3 = np.broadcast_arrays(np.asarray(x2, float), np.asarray(x3, float))
+        G = self.at(np.array([x2, x3]))
+        psi = np.sqrt(G.g[0, 0])
+        return psi, G.Gamma[0, 0, 0] * psi, G.Gamma[0, 0, 1] * psi
+
+    def _plane_only(self, what):
+        if self.m != 1:
+            raise ValueError(f"FoundationChart.{what} is defined for the plane cross-section only")
+
     # ------------------------------------------------------------------------ admissibility
-    def check(self, n: int = 201) -> "GeometryReport":
+    def check(self, n: int | None = None) -> "GeometryReport":
         """Refuse a chart that is not a diffeomorphism on ω̄ × [-L, 0]: σ not regular, not
         convex with the outward normal, or L ≥ 1/κ_max (the inner offset surface reaches a centre
         of curvature). Raises :class:`GeometryError`; returns the report otherwise."""
@@ -147,7 +177,8 @@ class FoundationChart:
                 f"the surface is not convex with outward normal sigma_1 x sigma_2 / |...|: "
                 f"principal curvature {kmin:.4g} 1/m at {where} (need >= 0 everywhere, "
                 f"mean curvature > 0)")
-        psi_min = float(np.min(1.0 - self.L * kap.max(axis=0)))
+        # √g at x³ = -L: √a Π(1 - Lκ_i) (ψ̄₂ = φ(1 - Lκ) in the plane)
+        psi_min = float(np.min(S.sqrt_a * np.prod(1.0 - self.L * kap, axis=0)))
         if self.L * kmax >= 1.0:
             i = int(np.argmax(kap.max(axis=0)))
             at = ", ".join(f"{nm} = {v:.4f}" for nm, v in zip(self.surface.names, X[:, i]))
@@ -158,7 +189,7 @@ class FoundationChart:
         return GeometryReport(kappa_min=kmin, kappa_max=kmax, psi_min=psi_min,
                               radius_min=1.0 / kmax)
 
-    def condition_1(self, h: float, tol: float = 0.25, n: int = 201) -> "ConditionReport":
+    def condition_1(self, h: float, tol: float = 0.25, n: int | None = None) -> "ConditionReport":
         """The paper's Condition 1, 0 ≤ h²K < hH ≪ 1, with "≪ 1" read as max hH ≤ tol."""
         h = check_positive("h", h, "m")
         S = self.surface_chart.at(self.surface_chart.sample_points(n))

@@ -34,10 +34,18 @@ from typing import Iterable, Mapping
 import numpy as np
 
 from .errors import GeometryError, ParameterError, check_range
-from .geometry import Circle, Ellipse, FormulaProfile, FoundationChart, SplineProfile, valid_b_range
+from .chart import FoundationChart
+from .geometry import Circle, Ellipse, FormulaProfile, SplineProfile, valid_b_range
+from .solvers.linear import available_backends
+from .surfaces import CrossSection, Extruded, FormulaSurface, Limb
 
 INF = math.inf
 PROFILE_KINDS = ("ellipse", "circle", "formula", "points")
+SURFACE_KINDS = ("elliptic-cylinder", "limb", "formula")
+END_KINDS = ("free", "clamped", "symmetric")
+#: keys that only mean something in 3D: a non-default value with dim = 2 is refused
+KEYS_3D = ("surface", "length", "N1", "ends", "a_end", "b_end", "bulge", "tau_axial",
+           "surface_x", "surface_y", "surface_z")
 # valid interval (lo, hi, lo_open, hi_open, unit) of every float field
 _POS, _NU, _ANY = (0, INF, True, True), (-1, 0.5, True, True), (-INF, INF, True, True)
 _FLOAT_RANGES = {
@@ -45,9 +53,13 @@ _FLOAT_RANGES = {
     "nu_bar": (*_NU, ""), "E": (*_POS, "Pa"), "nu": (*_NU, ""), "h": (*_POS, "m"),
     "nu_F": (*_POS, ""), "tau_0": (*_ANY, "N/m^2"), "tau_max": (*_ANY, "N/m^2"),
     "f0_3": (-INF, 0, True, False, "N/m^3"), "epsilon": (*_POS, "m"),
-    "condition_1_tol": (*_POS, ""),
+    "condition_1_tol": (*_POS, ""), "length": (*_POS, "m"), "bulge": (-1, INF, True, True, ""),
+    "tau_axial": (*_ANY, "N/m^2"),
 }
-_INT_RANGES = {"N2": (5, 20001), "N3": (3, 20001), "N3_body": (3, 2001)}
+#: float fields that may also be None (meaning "the same as another key")
+_OPTIONAL_FLOATS = {"a_end": ((*_POS, "m"), "a"), "b_end": ((*_POS, "m"), "b")}
+_INT_RANGES = {"N2": (5, 20001), "N3": (3, 20001), "N3_body": (3, 2001), "dim": (2, 3),
+               "N1": (5, 20001)}
 # delta key -> (reference key, target key): target = delta * reference
 _DELTAS = {"delta_tau": ("tau_0", "tau_max"), "delta_b": ("a", "b"), "delta_h": ("L", "h"),
            "delta_E": ("E_bar", "E"), "delta_nu": ("nu_bar", "nu")}
@@ -85,12 +97,29 @@ class Case:
     N3: int = 41                # - (count), grid points along x3 in the foundation [-L, 0] m
     N3_body: int = 9            # - (count), grid points along x3 in the body [0, h] m (Model B)
     condition_1_tol: float = 0.25  # -, Condition 1 "hH << 1" read as max hH <= this
+    # --- three dimensions (dim = 3: the shell on a surface over a 3D foundation)
+    dim: int = 2                # -, 2: the paper's plane cross-section (plane strain), or 3
+    surface: str = "elliptic-cylinder"  # -, 3D: elliptic-cylinder (the profile extruded), limb, formula
+    length: float = 4.0         # m, 3D: extent along x1 in [-length/2, length/2]
+    N1: int = 17                # - (count), 3D: grid points along x1
+    ends: str = "free"          # -, 3D: end faces x1 = -+length/2: free, clamped or symmetric
+    a_end: float | None = None  # m, limb: horizontal semi-axis at x1 = +length/2 (default a)
+    b_end: float | None = None  # m, limb: vertical semi-axis at x1 = +length/2 (default b)
+    bulge: float = 0.0          # -, limb: relative bulge of both semi-axes at mid-length, > -1
+    tau_axial: float = 0.0      # N/m^2, 3D: axial end traction on free x1 edges (> 0: tension)
+    surface_x: str = ""         # m, formula surface: x(x1, x2), x1 in m, x2 in rad
+    surface_y: str = ""         # m, formula surface: y(x1, x2)
+    surface_z: str = ""         # m, formula surface: z(x1, x2)
+    # --- solver settings
+    linear_solver: str = "auto"  # -, sparse backend: auto (stated rule), superlu, multifrontal, ...
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
             k, v = f.name, getattr(self, f.name)
             if k == "b" and isinstance(self.profile, str) and self.profile == "circle":
                 v = self.a                                   # circle of radius a
+            elif k in _OPTIONAL_FLOATS:
+                v = None if v is None else _real(k, v, *_OPTIONAL_FLOATS[k][0])
             elif k in _FLOAT_RANGES:
                 v = _real(k, v, *_FLOAT_RANGES[k])
             elif k in _INT_RANGES:
@@ -104,10 +133,32 @@ class Case:
                     raise ParameterError(k, v, "a string", f"got {type(v).__name__}")
                 if k == "profile" and v not in PROFILE_KINDS:
                     raise ParameterError(k, v, "one of: " + ", ".join(PROFILE_KINDS))
-                if k != "profile" and self.profile == "formula" and not v.strip():
+                if k == "surface" and v not in SURFACE_KINDS:
+                    raise ParameterError(k, v, "one of: " + ", ".join(SURFACE_KINDS))
+                if k == "ends" and v not in END_KINDS:
+                    raise ParameterError(k, v, "one of: " + ", ".join(END_KINDS))
+                if k == "linear_solver" and v != "auto" and v not in available_backends():
+                    raise ParameterError(k, v, "auto or one of: " + ", ".join(available_backends()))
+                if k in ("profile_y", "profile_z") and self.profile == "formula" \
+                        and not v.strip():
                     raise ParameterError(k, v, "a non-empty formula in x for profile 'formula'")
+                if k.startswith("surface_") and self.surface == "formula" and self.dim == 3 \
+                        and not v.strip():
+                    raise ParameterError(k, v, "a non-empty formula in x1, x2 for surface "
+                                         "'formula'")
             object.__setattr__(self, k, v)
+        self._check_dimension()
         self._check_geometry()
+
+    def _check_dimension(self):
+        if self.dim == 2:
+            for f in dataclasses.fields(self):
+                if f.name in KEYS_3D and getattr(self, f.name) != f.default:
+                    raise ParameterError(f.name, getattr(self, f.name), f"{f.default!r} when dim = 2",
+                                         "it applies to dim = 3 only: set dim = 3")
+        elif self.surface == "limb" and self.profile not in ("ellipse", "circle"):
+            raise ParameterError("profile", self.profile, "ellipse or circle for surface 'limb' "
+                                 "(its cross-sections are ellipses of semi-axes a, b)")
 
     # --- geometry
     def profile_curve(self):
@@ -121,12 +172,25 @@ class Case:
         x2, y, z = np.array(self.profile_points, float).T
         return SplineProfile(x2, y, z)
 
+    def contact_surface(self):
+        """The contact surface σ (:mod:`shellfriction.surfaces`): the profile's cross-section in
+        2D; in 3D the profile extruded over the length, the limb, or the formula surface."""
+        if self.dim == 2:
+            return CrossSection(self.profile_curve())
+        if self.surface == "elliptic-cylinder":
+            return Extruded(self.profile_curve(), self.length)
+        if self.surface == "limb":
+            return Limb(self.a, self.b, self.length, a_end=self.a_end, b_end=self.b_end,
+                        bulge=self.bulge)
+        return FormulaSurface(self.surface_x, self.surface_y, self.surface_z, self.length)
+
     def chart(self) -> FoundationChart:
-        """The foundation chart X̄ = σ + x³N of depth L."""
-        return FoundationChart(self.profile_curve(), self.L)
+        """The foundation chart X̄ = σ + x³N of depth L (:mod:`shellfriction.chart`)."""
+        return FoundationChart(self.contact_surface(), self.L)
 
     def _check_geometry(self):
-        if self.profile in ("ellipse", "circle") and (err := self._ellipse_error()):
+        plane = self.dim == 2 or self.surface == "elliptic-cylinder"
+        if plane and self.profile in ("ellipse", "circle") and (err := self._ellipse_error()):
             raise err                        # closed form: robust even for extreme a/b
         try:
             with np.errstate(all="ignore"):
@@ -138,6 +202,10 @@ class Case:
         except ParameterError as exc:        # raised by a formula/spline profile: rename the key
             raise _renamed(exc) from None
         except GeometryError as exc:
+            if self.dim == 3 and self.surface != "elliptic-cylinder":
+                raise ParameterError("surface", self.surface, "a regular, convex surface whose "
+                                     "foundation map of depth L is a diffeomorphism",
+                                     str(exc)) from None
             raise ParameterError("profile", self.profile, "a regular, strictly convex profile "
                                  "whose foundation map of depth L is a diffeomorphism",
                                  str(exc)) from None
@@ -188,7 +256,8 @@ class Case:
         """The case as TOML text in the grouped layout that :func:`load_toml` reads."""
         out = []
         for table, keys in GROUPS.items():
-            out += [f"[{table}]"] + [f"{k} = {_toml(getattr(self, k))}" for k in keys] + [""]
+            out += [f"[{table}]"] + [f"{k} = {_toml(getattr(self, k))}" for k in keys
+                                     if getattr(self, k) is not None] + [""]
         out += ["[profile]", f"kind = {_toml(self.profile)}", f"y = {_toml(self.profile_y)}",
                 f"z = {_toml(self.profile_z)}"]
         if self.profile_points:
@@ -226,11 +295,18 @@ class Case:
 KEYS = tuple(f.name for f in dataclasses.fields(Case))
 FLOAT_KEYS = tuple(k for k in KEYS if k in _FLOAT_RANGES)
 INT_KEYS = tuple(k for k in KEYS if k in _INT_RANGES)
-STR_KEYS = ("profile", "profile_y", "profile_z")
-UNITS = {k: r[4] for k, r in _FLOAT_RANGES.items()} | {k: "" for k in INT_KEYS}
+STR_KEYS = ("profile", "profile_y", "profile_z", "surface", "ends", "surface_x", "surface_y",
+            "surface_z", "linear_solver")
+UNITS = ({k: r[4] for k, r in _FLOAT_RANGES.items()} | {k: "" for k in INT_KEYS}
+         | {k: r[0][4] for k, r in _OPTIONAL_FLOATS.items()}
+         | {"surface_x": "m", "surface_y": "m", "surface_z": "m"})
 GROUPS = {"geometry": ("a", "b", "L", "condition_1_tol"), "foundation": ("E_bar", "nu_bar"),
           "body": ("E", "nu", "h"), "friction": ("nu_F", "epsilon"),
-          "loads": ("tau_0", "tau_max", "f0_3"), "grid": ("N2", "N3", "N3_body")}
+          "loads": ("tau_0", "tau_max", "f0_3", "tau_axial"),
+          "grid": ("N2", "N3", "N3_body", "N1"),
+          "three_d": ("dim", "surface", "length", "ends", "a_end", "b_end", "bulge",
+                      "surface_x", "surface_y", "surface_z"),
+          "solver": ("linear_solver",)}
 
 
 # ------------------------------------------------------------------------ value checking

@@ -74,7 +74,7 @@ def _dumps(obj, **kw) -> str:
 def result_provenance(result: Result) -> dict:
     """The provenance stored with ``result`` in every file (see
     :func:`shellfriction.provenance.for_result`; linear solver: the package's default)."""
-    return _prov.for_result(result, {"linear_solver": linear_solver_name()})
+    return _prov.for_result(result, {"linear_solver": linear_solver_name(result)})
 
 
 def _check_stem(stem) -> str:

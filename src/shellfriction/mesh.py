@@ -52,18 +52,20 @@ class StructuredGrid:
     names: tuple
 
     def __post_init__(self):
-        object.__setattr__(self, "shape", tuple(int(n) for n in self.shape))
+        shape_in = tuple(self.shape)
+        object.__setattr__(self, "shape", tuple(int(n) if isinstance(n, (int, np.integer))
+                                                else n for n in shape_in))
         object.__setattr__(self, "lower", tuple(float(v) for v in self.lower))
         object.__setattr__(self, "upper", tuple(float(v) for v in self.upper))
         object.__setattr__(self, "names", tuple(self.names))
         if not (len(self.shape) == len(self.lower) == len(self.upper) == len(self.names)):
             raise ValueError("shape, lower, upper and names must have one entry per axis")
-        for n, nm in zip(self.shape, self.names):
-            if n < 2:
-                raise ParameterError(f"N{nm[1:] if nm.startswith('x') else nm}", n,
-                                     "integers >= 2")
+        for n, nm in zip(shape_in, self.names):
+            key = f"N{nm[1:]}" if nm.startswith("x") else f"N_{nm}"
+            if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 2:
+                raise ParameterError(key, n, "integers >= 2")
         for lo, hi, nm in zip(self.lower, self.upper, self.names):
-            if not hi > lo:
+            if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo):
                 raise ParameterError(f"grid extent along {nm}", (lo, hi), "lower < upper")
 
     # ------------------------------------------------------------------------ basics
@@ -86,6 +88,17 @@ class StructuredGrid:
         return tuple((hi - lo) / (n - 1) for lo, hi, n in zip(self.lower, self.upper,
                                                                 self.shape))
 
+    def __getattr__(self, name: str):
+        """``grid.x2`` is the node coordinates of the axis named x2, ``grid.dx2`` its spacing and
+        ``grid.N2`` its number of nodes (for any axis name x<k>)."""
+        names = self.__dict__.get("names", ())
+        for prefix, attr in (("dx", "spacing"), ("N", "shape"), ("x", "axes")):
+            if name.startswith(prefix):
+                key = "x" + name[len(prefix):]
+                if key in names:
+                    return getattr(self, attr)[names.index(key)]
+        raise AttributeError(name)
+
     def axis(self, name: str) -> int:
         """Index of the axis called ``name`` (e.g. "x2")."""
         return self.names.index(name)
@@ -101,6 +114,13 @@ class StructuredGrid:
     def node(self, *idx):
         """Flat node index of the multi-index (i_0, ..., i_{d-1})."""
         return np.ravel_multi_index(tuple(np.asarray(i) for i in idx), self.shape)
+
+    def layer(self, i: int) -> np.ndarray:
+        """Flat node indices of the layer x³ = x3[i] of the last axis (i = -1: the top), in C
+        order over the other axes."""
+        idx = [np.arange(n) for n in self.shape]
+        idx[-1] = np.array([i % self.shape[-1]])
+        return np.ravel_multi_index(np.meshgrid(*idx, indexing="ij"), self.shape).ravel()
 
     def dofs(self, nodes, component: int) -> np.ndarray:
         """Flat DOF indices of a component at the given nodes."""
@@ -132,6 +152,10 @@ class StructuredGrid:
         return Face(name=name, nodes=nodes, grid=sub, axis=axis, side=side)
 
     # ------------------------------------------------------------------------ quadrature
+    def weights_along(self, axis: int) -> np.ndarray:
+        """Trapezoid weights of one axis."""
+        return trapezoid_weights(self.shape[axis], self.spacing[axis])
+
     def weights(self) -> np.ndarray:
         """Tensor trapezoid weights, shape ``shape`` (multiply by √g for the physical
         measure)."""

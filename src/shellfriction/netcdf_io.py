@@ -50,14 +50,11 @@ CONVENTIONS = "CF-1.10"
 _KEY_ATTR = "shellfriction_key"        # variable attr: where the variable goes in the Result
 _DTYPE_ATTR = "shellfriction_dtype"    # variable attr: original dtype when stored differently
 
-def linear_solver_name() -> str:
-    """The sparse direct solver the package picks by default ("superlu" or "pardiso")."""
-    try:
-        from .solvers.sparse import _pick
-
-        return _pick("auto")
-    except Exception:                     # noqa: BLE001 - provenance must never fail
-        return "unknown"
+def linear_solver_name(result=None) -> str:
+    """The linear-solver backend a result was computed with (``solver.linear_solver``), or
+    "unknown" where it did not record one."""
+    info = getattr(result, "solver", None)
+    return getattr(info, "linear_solver", "") or "unknown"
 
 
 def _xarray():
@@ -282,7 +279,7 @@ def to_dataset(result: Result, *, provenance: dict | None = None):
     other_contact = _contact_variables(result, N2, dv)
     other_body = _body_variables(result, N2, coords, dv) if result.body is not None else {}
     if provenance is None:
-        provenance = _prov.for_result(result, {"linear_solver": linear_solver_name()})
+        provenance = _prov.for_result(result, {"linear_solver": linear_solver_name(result)})
     attrs = _global_attrs(result, provenance)
     if other_body:
         attrs["body_other"] = _dumps_at(other_body, "body")

@@ -25,12 +25,14 @@ symbols and the curvatures from σ alone by finite differences (the tests pin th
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
 from .errors import ParameterError, check_positive
+from .expr import parse
 from .geometry import HALF_PI, Profile
 
 
@@ -178,6 +180,45 @@ class Limb(Surface):
         return tuple(out)
 
 
+class FormulaSurface(Surface):
+    """A surface given by three formulas in x1 (m) and x2 (rad) for its Cartesian components,
+    e.g. ``FormulaSurface("x1", "2*sin(x2)", "2.5*cos(x2)", length=4)`` (the elliptic
+    cylinder), over x¹ ∈ [-ℓ/2, ℓ/2], x² ∈ [-π/2, π/2]. The formulas are parsed by
+    :func:`shellfriction.expr.parse` (nothing is executed) and every derivative up to order 3 is
+    exact (symbolic). Errors name "surface_x", "surface_y" or "surface_z"."""
+
+    kind = "formula"
+
+    def __init__(self, x: str, y: str, z: str, length: float):
+        self.length = check_positive("length", length, "m")
+        self.texts = (str(x), str(y), str(z))
+        f = [parse(t, ("x1", "x2"), name=f"surface_{k}") for t, k in zip(self.texts, "xyz")]
+        # derivatives by multi-index (sorted tuples of variable names), built once
+        self._d = {(): f}
+        for k in range(1, 4):
+            for idx in itertools.combinations_with_replacement(("x1", "x2"), k):
+                prev = self._d[idx[:-1]]
+                self._d[idx] = [e.diff(idx[-1]) for e in prev]
+        self.jets(np.array([[-0.5 * self.length, 0.0, 0.5 * self.length],
+                            [-HALF_PI, 0.0, HALF_PI]]))
+
+    @property
+    def bounds(self):
+        return ((-0.5 * self.length, 0.5 * self.length), (-HALF_PI, HALF_PI))
+
+    def jets(self, X):
+        X = np.atleast_2d(np.asarray(X, float))
+        n = X.shape[1]
+        env = dict(x1=X[0], x2=X[1])
+        out = [np.zeros((3,) + (2,) * k + (n,)) for k in range(4)]
+        for k in range(4):
+            for idx in itertools.product((0, 1), repeat=k):
+                key = tuple(sorted(("x1", "x2")[i] for i in idx))
+                for c, e in enumerate(self._d[key]):
+                    out[k][(c,) + idx] = e(**env)
+        return tuple(out)
+
+
 # ================================================================================ the geometry
 @dataclass
 class SurfaceGeometry:
@@ -272,12 +313,13 @@ class SurfaceChart:
                                sqrt_a=sqrt_a, N=N, dN=dN, ddN=ddN, b=b, b_mixed=bm, db=db,
                                Gamma=Gamma, nabla_b=nab, kappa=np.atleast_2d(kappa), H=H, K=K)
 
-    def sample_points(self, n: int = 201) -> np.ndarray:
-        """Points covering ω̄ for the admissibility checks: n per direction (2001 along a plane
-        curve), the box's corners, edges' midpoints and centre included exactly."""
+    def sample_points(self, n: int | None = None) -> np.ndarray:
+        """Points covering ω̄ for the admissibility checks: n per direction (default 2001 along
+        a plane curve, 201 on a surface), the box's corners, edges' midpoints and centre
+        included exactly."""
+        k = (2001 if self.m == 1 else 201) if n is None else int(n)
         axes = []
         for lo, hi in self.surface.bounds:
-            k = 2001 if self.m == 1 else int(n)
             axes.append(np.union1d(np.linspace(lo, hi, k), [lo, 0.5 * (lo + hi), hi]))
         return np.array([g.ravel() for g in np.meshgrid(*axes, indexing="ij")])
 

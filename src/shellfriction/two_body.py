@@ -101,10 +101,11 @@ import numpy as np
 import scipy.sparse as sp
 
 from .errors import ConvergenceError
-from .foundation import ElasticBody, lame
+from .elasticity import ElasticBody, lame
 from .friction import kikuchi_oden
-from .grid import Grid
+from .mesh import StructuredGrid, trapezoid_weights
 from .results import Result, SolverInfo, runs
+from .solvers.linear import factorize, grid_structure
 from .solvers.newton import newton, sparse_lu_solve
 
 METHOD = "newton+eps-continuation"
@@ -332,21 +333,24 @@ def assemble(case) -> TwoBodySystem:
     """Assemble Model B for a case (any object with the :class:`Case` attributes incl. N3_body)."""
     chart = case.chart()
     N2 = int(case.N2)
-    gF = Grid(N2, int(case.N3), -float(case.L), 0.0)
-    gB = Grid(N2, int(case.N3_body), 0.0, float(case.h))
+    half = 0.5 * np.pi
+    gF = StructuredGrid((N2, int(case.N3)), (-half, -float(case.L)), (half, 0.0), ("x2", "x3"))
+    gB = StructuredGrid((N2, int(case.N3_body)), (-half, 0.0), (half, float(case.h)),
+                        ("x2", "x3"))
     fnd = ElasticBody(chart, gF, *lame(case.E_bar, case.nu_bar))
     bdy = ElasticBody(chart, gB, *lame(case.E, case.nu))
     nnF = gF.n_nodes
-    bottom = gF.row(0)
+    bottom = gF.face("bottom").nodes
     free = np.setdiff1d(np.arange(fnd.n_dofs), np.concatenate([bottom, bottom + nnF]))
     pos = np.full(fnd.n_dofs, -1)
     pos[free] = np.arange(free.size)
     nU, nV = free.size, bdy.n_dofs
     n = nU + nV + N2
-    iu2 = pos[gF.dofs(gF.row(-1), 0)]
-    iu3 = pos[gF.dofs(gF.row(-1), 1)]
-    iv2 = nU + gB.dofs(gB.row(0), 0)
-    iv3 = nU + gB.dofs(gB.row(0), 1)
+    topF, botB = gF.face("top").nodes, gB.face("bottom").nodes
+    iu2 = pos[gF.dofs(topF, 0)]
+    iu3 = pos[gF.dofs(topF, 1)]
+    iv2 = nU + gB.dofs(botB, 0)
+    iv3 = nU + gB.dofs(botB, 1)
     il = nU + nV + np.arange(N2)
     KF = fnd.K[free][:, free].tocoo()
     KB = bdy.K.tocoo()
@@ -372,7 +376,7 @@ def assemble(case) -> TwoBodySystem:
     d_ref = (tau_ref if tau_ref > 0 else 1.0) * 0.5 * np.pi * max(case.a, case.b) \
         / min(case.E, case.E_bar)
     return TwoBodySystem(foundation=fnd, body=bdy, A=A, Ay=Ay, F=F, free=free, iu2=iu2,
-                         iu3=iu3, iv2=iv2, iv3=iv3, il=il, phi=phi, ell=gF.weights2(),
+                         iu3=iu3, iv2=iv2, iv3=iv3, il=il, phi=phi, ell=trapezoid_weights(N2, gF.dx2),
                          nu_F=float(case.nu_F), f_scale=float(np.linalg.norm(fV)),
                          d_ref=float(d_ref), k_ref=float(case.E_bar) / float(case.L))
 
@@ -515,7 +519,8 @@ def solve(case, *, eps_schedule=None, tol: float = 1e-10, max_iter: int = 400,
                     iterations=nr.iterations, seconds=time.perf_counter() - t0,
                     residual_history=[float(r) for r in nr.history],
                     timings=dict(assembly=t_asm, **nr.timings), method="newton+tied-predictor",
-                    n_factorisations=nr.n_factorisations + 1, n_solves=nr.n_factorisations + 1)
+                    n_factorisations=nr.n_factorisations + 1, n_solves=nr.n_factorisations + 1,
+                    linear_solver="superlu")
                 lam = nr.x[sys_.il]
                 extra = dict(start="tied", stages=[dict(eps=eps, iterations=nr.iterations,
                                                         converged=True, residual=nr.history[-1],
@@ -570,7 +575,7 @@ def _solve(case, *, eps_schedule, tol, max_iter, stage_tol, stage_max_iter, lm, 
                           seconds=time.perf_counter() - t0,
                           residual_history=[float(r) for r in history],
                           timings=dict(assembly=t_asm, linear_solves=t_lin), method=METHOD,
-                          n_factorisations=n_fact, n_solves=n_fact)
+                          n_factorisations=n_fact, n_solves=n_fact, linear_solver="superlu")
         extra = dict(stages=stages, eps_stages=[s["eps"] for s in stages],
                      stage_iterations=[s["iterations"] for s in stages], n_dofs=int(sys_.n),
                      d_ref=sys_.d_ref, tol=tol, lm=lm)
@@ -725,40 +730,27 @@ class _EpsCase:
 
 
 # ------------------------------------------------------------------ condensed Newton
-def _body_schur(body: ElasticBody, f):
-    """Schur complement of the overlying body on its contact row (x³ = 0), and the condensed
-    load: S_B = K_cc - K_ci K_ii⁻¹ K_ic, g_B = f_c - K_ci K_ii⁻¹ f_i (K_ii is SPD: the contact row
-    holds the body like a clamp). Returns S_B, g_B and a function recovering V from v_c."""
-    from .solvers.sparse import Factor
-
-    g = body.grid
-    c = np.concatenate([g.dofs(g.row(0), 0), g.dofs(g.row(0), 1)])
-    i = np.setdiff1d(np.arange(body.n_dofs), c)
-    K = body.K.tocsc()
-    Kii, Kic, Kcc = K[i][:, i], K[i][:, c], K[c][:, c].toarray()
-    lu = Factor(Kii)
-    X = lu.solve(Kic.toarray())
-    xf = lu.solve(f[i])
-    S = Kcc - (Kic.T @ X)
-    S = 0.5 * (S + S.T)
-    gB = f[c] - Kic.T @ xf
-
-    def recover(vc):
-        V = np.zeros(body.n_dofs)
-        V[c] = vc
-        V[i] = xf - X @ vc
-        return V
-
-    return S, gB, recover
+def _body_schur(body: ElasticBody, f, backend: str = "auto"):
+    """Schur complement of the overlying body on its contact face (x³ = 0), and the condensed
+    load: S_B = K_cc - K_ci K_ii⁻¹ K_ic, g_B = f_c - K_ci K_ii⁻¹ f_i (K_ii is SPD: the contact
+    face holds the body like a clamp), by one factorisation of the package's linear-solver
+    protocol. Returns S_B, g_B and a function recovering V from v_c."""
+    g, d = body.grid, body.dim
+    bot = g.face("bottom").nodes
+    c = np.concatenate([g.dofs(bot, k) for k in range(d)])
+    F = factorize(body.K.tocsr(), backend, schur=c, structure=grid_structure(g.shape, d))
+    return F.schur(), F.condensed_rhs(f), lambda vc: F.recover(f, vc)
 
 
-def _foundation_schur(fnd: ElasticBody, free):
-    """Schur complement of the foundation (bottom clamped) on its top row, by one contact-last
-    factorisation (:class:`~shellfriction.solvers.schur.CondensedFactor`)."""
-    from .solvers.schur import CondensedFactor
-
-    contact, interior = fnd.grid.contact_last_order(free)
-    F = CondensedFactor(fnd.K[free][:, free], interior, contact)
+def _foundation_schur(fnd: ElasticBody, free, backend: str = "auto"):
+    """Schur complement of the foundation (bottom clamped) on its top face, by one
+    factorisation carrying it (:func:`~shellfriction.solvers.linear.factorize`). Returns S_F, the
+    factorisation and the positions of the face DOFs in ``free``."""
+    g, d = fnd.grid, fnd.dim
+    top = g.face("top").nodes
+    contact = np.searchsorted(free, np.concatenate([g.dofs(top, k) for k in range(d)]))
+    F = factorize(fnd.K[free][:, free].tocsr(), backend, schur=contact,
+                  structure=grid_structure(g.shape, d, free))
     return F.schur(), F, contact
 
 
@@ -783,8 +775,9 @@ def solve_condensed(case, *, tol: float = 1e-10, max_iter: int = 40, system=None
     N = sys_.N2
     eps = float(case.epsilon)
     fV = sys_.F[sys_.nU:sys_.nU + sys_.nV]
-    SF, FF, cF = _foundation_schur(sys_.foundation, sys_.free)
-    SB, gB, recover_V = _body_schur(sys_.body, fV)
+    backend = getattr(case, "linear_solver", None) or "auto"
+    SF, FF, cF = _foundation_schur(sys_.foundation, sys_.free, backend)
+    SB, gB, recover_V = _body_schur(sys_.body, fV, backend)
     t_schur = time.perf_counter() - t0 - t_asm
     phi, nuF = sys_.phi, sys_.nu_F
     fscale = max(float(np.linalg.norm(gB)), 1e-300)
@@ -850,7 +843,8 @@ def solve_condensed(case, *, tol: float = 1e-10, max_iter: int = 40, system=None
                       iterations=nr.iterations, seconds=time.perf_counter() - t0,
                       residual_history=[float(r) for r in nr.history],
                       timings=dict(assembly=t_asm, schur=t_schur, **nr.timings),
-                      method="newton+condensed", n_factorisations=2, n_solves=FF.n_solves)
+                      method="newton+condensed", n_factorisations=2, n_solves=FF.n_solves,
+                      linear_solver=FF.backend)
     extra = dict(start="tied", condensed=True, eps_stages=[eps],
                  stage_iterations=[nr.iterations],
                  stages=[dict(eps=eps, iterations=nr.iterations, converged=True,

@@ -2,7 +2,7 @@
 
 The foundation is the plane-strain elastic body occupying the image of the parameter rectangle
 (x², x³) ∈ [-π/2, π/2] × [-L, 0] under the chart X̄ = σ + x³ N of
-:class:`shellfriction.geometry.FoundationChart` with the ellipse σ = (a sin x², b cos x²). This
+:class:`shellfriction.chart.FoundationChart` of the ellipse σ = (a sin x², b cos x²). This
 module solves it in *Cartesian* displacement components (U_y, U_z) with scikit-fem, sharing
 nothing with the package's curvilinear solver except the chart itself, so the two can be
 cross-checked:
@@ -31,7 +31,9 @@ from skfem import (Basis, BilinearForm, ElementQuad1, ElementQuad2, ElementVecto
 from skfem.helpers import dot
 from skfem.models.elasticity import lame_parameters
 
-from shellfriction.geometry import Ellipse, FoundationChart
+from shellfriction.chart import FoundationChart
+from shellfriction.geometry import Ellipse
+from shellfriction.surfaces import CrossSection
 
 __all__ = ["CartesianSolution", "plane_strain_form", "solve_cartesian_foundation"]
 
@@ -197,7 +199,7 @@ def solve_cartesian_foundation(a, b, L, E_bar, nu_bar, t_T, t_N, n2, n3, *, orde
         raise ValueError("order must be 1 or 2")
     if n2 < 2 or n3 < 2:
         raise ValueError("n2 and n3 must be at least 2")
-    chart = FoundationChart(Ellipse(a, b), L)
+    chart = FoundationChart(CrossSection(Ellipse(a, b)), L)
     chart.check()
     x2, x3, pmesh, mesh, facets = _structured_mesh(chart, n2, n3, order)
     selem = ElementQuad2() if order == 2 else ElementQuad1()
