@@ -298,6 +298,32 @@ BAD = {
     "N3_body": ((), st.one_of(_outside_int(3, 2001), _non_integral(), SYNTAX)),
     "condition_1_tol": ((), st.one_of(NONPOSITIVE, SYNTAX)),
 }
+SURFACE_3D = ("--set", "dim=3", "--set", "surface=formula", "--set", "surface_x=x1",
+              "--set", "surface_y=2*sin(x2)", "--set", "surface_z=2*cos(x2)")
+
+
+def _not_in(choices):
+    return st.text(st.characters(blacklist_categories=("Cs",)), max_size=12).filter(
+        lambda s: s.strip() not in choices)
+
+
+_BAD_3D = {                                   # the dimension-general keys, where they exist
+    "dim": ((), st.one_of(_outside_int(2, 3), _non_integral(), SYNTAX)),
+    "surface": ((), _not_in(getattr(config, "SURFACE_KINDS", ()))),
+    "length": ((), st.one_of(NONPOSITIVE, SYNTAX)),
+    "N1": ((), st.one_of(_outside_int(5, 20001), _non_integral(), SYNTAX)),
+    "ends": ((), _not_in(getattr(config, "END_KINDS", ()))),
+    "a_end": ((), st.one_of(NONPOSITIVE, SYNTAX)),
+    "b_end": ((), st.one_of(NONPOSITIVE, SYNTAX)),
+    "bulge": ((), st.one_of(_floats(max_value=-1.0), SYNTAX)),
+    "tau_axial": ((), SYNTAX),
+    "surface_x": (SURFACE_3D, BAD_FORMULAS),
+    "surface_y": (SURFACE_3D, BAD_FORMULAS),
+    "surface_z": (SURFACE_3D, BAD_FORMULAS),
+    "linear_solver": ((), _not_in(("auto", "superlu", "multifrontal", "pardiso", "cholespy",
+                                   "amg-cg"))),
+}
+BAD.update({k: v for k, v in _BAD_3D.items() if k in config.KEYS})
 
 
 def test_bad_value_table_covers_every_key():
