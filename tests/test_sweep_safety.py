@@ -444,3 +444,12 @@ def test_memory_is_checked_before_anything_runs(tmp_path, tiny, monkeypatch, cap
     assert sw.sweep(tiny, "nu_F", [1.0, 2.0], task="shell", workers=1, progress=False).ok.all()
     assert sw.sweep(tiny, "nu_F", [1.0, 2.0], task="shell", workers=2, progress=False,
                     check_memory=False).ok.all()
+
+
+def test_memory_check_of_a_serial_sweep(tmp_path):
+    from shellfriction.errors import ResourceError
+
+    for kw in (dict(workers=1), dict(executor="serial")):
+        with pytest.raises(ResourceError, match="not enough memory"):
+            sw.sweep(Case(N2=20001, N3=20001), "nu_F", [1.0], task="shell", progress=False,
+                     **kw)

@@ -354,10 +354,15 @@ def _run(plans: list[_Plan], spec, *, executor, scheduler, workers, progress, re
     check_runner_args(executor, scheduler, workers)
     pool = _uses_pool(executor, scheduler, workers)
     _check_spec(spec, pool)
-    if check_memory and isinstance(spec, str) and (executor is None or pool):
+    local = scheduler is None and (executor is None or isinstance(executor, str) or pool)
+    if check_memory and isinstance(spec, str) and local:   # cases run on this machine
         n = len([p for plan in plans for p in plan.points if p.case is not None])
-        k = 1 if not pool else min(n, workers or os.cpu_count() or 1) if executor is None \
-            else getattr(executor, "_max_workers", 1)
+        if not pool:
+            k = 1
+        elif executor is None:
+            k = min(n, workers or os.cpu_count() or 1)
+        else:
+            k = min(n, getattr(executor, "_max_workers", 1))
         _check_memory(plans, plans[0].task_name, max(k, 1))
     if plot not in (None, True, False):
         raise ParameterError("plot", plot, "True, False or None (rewrite an existing plot)")
