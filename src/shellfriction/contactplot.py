@@ -6,7 +6,8 @@ colour (Model A: bonded, Model B: stick), its state-1 runs (Model A: limiting eq
 Model B: slip) over-drawn thick in red and shaded (each node ± half a grid step); Model A's
 fully bonded solution dashed; for Model B a third panel with the relative slip |s| on a log
 axis against ε; zoom panels for state-1 zones within :data:`~shellfriction.plot.END_ZONE` rad of
-an end, with every node marked.
+an end, with every node marked. States >= 1 count as state 1 (Model A's apex state 2, where the
+displacement vanishes at the cone's tip, is a case of limiting equilibrium).
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ def _end_zooms(x2, state) -> list[tuple[float, float, int]]:
     dx = float(np.median(np.diff(x2))) if len(x2) > 1 else 0.0
     lo, hi = float(x2[0]), float(x2[-1])
     out = {}
-    for a, b in runs(x2, np.asarray(state) == 1):
+    for a, b in runs(x2, np.asarray(state) >= 1):
         if b - a >= END_ZONE_READABLE:
             continue
         for side, end, near in ((-1, lo, a), (+1, hi, b)):
@@ -78,7 +79,7 @@ def _state_curves(ax, x, y, state, names, *, markers_all=False):
     """The curve in state-0 colour with its state-1 runs over-drawn thick in state-1 colour;
     isolated state-1 nodes get a dot (all nodes get small markers if ``markers_all``).
     Returns (state-0 line, state-1 line or None)."""
-    s1 = np.asarray(state) == 1
+    s1 = np.asarray(state) >= 1
     kw0 = dict(marker="o", ms=3.2, mfc="white", mew=0.9) if markers_all else {}
     line0 = ax.plot(x, y, color=_C0, zorder=3, label=names[0], **kw0)[0]
     if not s1.any():
@@ -99,7 +100,7 @@ def contact_figure(result, title: str | None = None):
     x2 = np.asarray(c["x2"], float)
     state = np.asarray(c["state"])
     names = _states(result)
-    spans = _spans(x2, state == 1)
+    spans = _spans(x2, state >= 1)
     two_body = result.model == "two-body" and "gap" in c
     zooms = _end_zooms(x2, state)
     eps = float(result.parameters.get("epsilon", 1e-10)) if two_body else None
@@ -184,7 +185,7 @@ def contact_caption(result) -> str:
     x2 = np.asarray(c["x2"], float)
     state = np.asarray(c["state"])
     s0, s1 = _states(result)
-    zones = ", ".join(f"[{a:.3f}, {b:.3f}]" for a, b in runs(x2, state == 1)) or "no node"
+    zones = ", ".join(f"[{a:.3f}, {b:.3f}]" for a, b in runs(x2, state >= 1)) or "no node"
     g = f"grid N2 × N3 = {result.N2} × {result.N3}"
     head = (f"{_model_label(result)}, {g}: tangential displacement u² (rad, contravariant) and "
             "normal displacement u³ (m) of the foundation on the contact curve x³ = 0 against "
