@@ -71,7 +71,7 @@ class ElasticBody:
     grid: StructuredGrid
     lam: float
     mu: float
-    chunk: int = 20000
+    chunk: int = 2048
     _cache: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self):
@@ -140,35 +140,48 @@ class ElasticBody:
         h = np.asarray(self.grid.spacing)
         dN = dN * (2.0 / h)[:, None, None]                                    # ∂_i N_a (i, q, a)
         g, gi, wq, Glow = self._cell_quantities(sel)
-        E = 0.5 * (np.einsum("eqjc,iqa->eqijca", g, dN) + np.einsum("eqic,jqa->eqijca", g, dN))
-        E += 0.5 * np.einsum("eqjic,qa->eqijca", Glow + np.swapaxes(Glow, 2, 3), N)
+        dNq = np.moveaxis(dN, 0, 1)                                           # (q, i, a)
+        # ½ g_jc ∂_iN_a + ½ g_ic ∂_jN_a, then + ½ (Γ_{j,ic} + Γ_{i,jc}) N_a
+        A = g[:, :, None, :, :, None] * dNq[None, :, :, None, None, :]        # [e,q,i,j,c,a]
+        E = 0.5 * (A + np.swapaxes(A, 2, 3))
+        E += 0.5 * (np.swapaxes(Glow, 2, 3) + Glow)[..., None] * N[None, :, None, None, None, :]
         return E, gi, wq
 
     @cached_property
     def K(self) -> sp.csr_matrix:
-        """Stiffness matrix (n_dofs × n_dofs, CSR) in the grid's DOF order."""
+        """Stiffness matrix (n_dofs × n_dofs, CSR) in the grid's DOF order.
+
+        Per cell, with B the (d², d·2^d) strain matrix at a Gauss point, the element matrix is
+        Σ_q w_q √g [λ (g^ij B_ij)ᵀ(g^kl B_kl) + 2μ B_ijᵀ g^ik g^jl B_kl], evaluated as batched
+        matrix products."""
         cells = self._cells
         ne, nc = cells.shape
         d, nn = self.dim, self.grid.n_nodes
-        parts = []
+        m = d * nc
+        rows_all, cols_all, vals_all = [], [], []
         for s in range(0, ne, self.chunk):
             sel = np.arange(s, min(ne, s + self.chunk))
             E, gi, wq = self.strain_operator(sel)
-            tr = np.einsum("eqij,eqijca->eqca", gi, E)
-            Eup = np.einsum("eqik,eqjl,eqklca->eqijca", gi, gi, E)
-            Ke = (self.lam * np.einsum("eq,eqca,eqdb->ecadb", wq, tr, tr)
-                  + 2 * self.mu * np.einsum("eq,eqijca,eqijdb->ecadb", wq, E, Eup))
-            dofs = (np.arange(d)[None, :, None] * nn + cells[sel][:, None, :]).reshape(len(sel), -1)
-            m = dofs.shape[1]
-            rows = np.repeat(dofs, m, axis=1).ravel()
-            cols = np.tile(dofs, (1, m)).ravel()
-            parts.append(sp.csr_matrix((Ke.reshape(len(sel), m, m).ravel(), (rows, cols)),
-                                       shape=(d * nn, d * nn)))
-        K = parts[0]
-        for P in parts[1:]:
-            K = K + P
+            n, nq = E.shape[:2]
+            Em = E.reshape(n, nq, d, d, m)                                   # [e,q,i,j,(c a)]
+            tr = np.einsum("eqij,eqijm->eqm", gi, Em, optimize=True)
+            # Eup_ij = g^ik E_kl g^lj (gi symmetric), as batched products on the (i, j) axes
+            Et = np.moveaxis(Em, -1, 2)                                      # [e,q,m,i,j]
+            Eup = gi[:, :, None] @ Et @ gi[:, :, None]
+            w = wq[:, :, None]
+            Bt = (Et * w[..., None, None]).reshape(n, nq, m, d * d)
+            Ke = 2 * self.mu * np.einsum("eqmk,eqnk->emn", Bt, Eup.reshape(n, nq, m, d * d),
+                                         optimize=True)
+            Ke += self.lam * np.einsum("eqm,eqn->emn", tr * w, tr, optimize=True)
+            dofs = (np.arange(d)[None, :, None] * nn + cells[sel][:, None, :]).reshape(n, -1)
+            rows_all.append(np.repeat(dofs, m, axis=1).ravel())
+            cols_all.append(np.tile(dofs, (1, m)).ravel())
+            vals_all.append(Ke.ravel())
+        K = sp.coo_matrix((np.concatenate(vals_all),
+                           (np.concatenate(rows_all), np.concatenate(cols_all))),
+                          shape=(d * nn, d * nn)).tocsr()
         K.sum_duplicates()
-        return K.tocsr()
+        return K
 
     def energy(self, U) -> float:
         """Strain energy ½ Uᵀ K U (J; per m of cylinder in 2D)."""
