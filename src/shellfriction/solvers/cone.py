@@ -252,11 +252,11 @@ def cone_kkt(problem: ConeProblem, w, lam, w_free=None) -> dict:
     comp = np.abs(cone_dot(idx, z, lam))
     stat = Pw - problem.q - Ctl
     nat = natural_residual(idx, z, lam, c * c * U / F)
-    return dict(primal=float(vz.max(initial=0.0) / (c * U)),
+    return dict(primal=float(vz.max(initial=0.0) / c / U),
                 dual=float(vl.max(initial=0.0) * c / F),
-                complementarity=float(comp.max(initial=0.0) / (U * F)),
+                complementarity=float(comp.max(initial=0.0) / U / F),
                 stationarity=float(np.abs(stat).max() / F),
-                natural=float(np.abs(nat).max(initial=0.0) / (c * U)))
+                natural=float(np.abs(nat).max(initial=0.0) / c / U))
 
 
 def cone_states(index, z, z_scale: float, state_tol: float = STATE_TOL) -> np.ndarray:
@@ -443,7 +443,12 @@ def _lcp_backend(problem: ConeProblem, *, tol, max_iter, warm_start) -> BackendO
 def _clarabel_backend(problem: ConeProblem, *, tol, max_iter, warm_start) -> BackendOutput:
     """The clarabel interior-point library on the normalised problem (cross-check; P is passed as
     a dense upper triangle, so the cost grows like n^3 per iteration). Clarabel's form
-    min 1/2 x'Px + c'x, A x + s = b, s in K, with A = -C, b = 0, c = -q; its dual z is lam."""
+    min 1/2 x'Px + c'x, A x + s = b, s in K, with A = -C, b = 0, c = -q; its dual z is lam.
+    Tolerances 1e-12 with a smaller static regularisation (1e-10) and tight iterative
+    refinement; if clarabel does not report "Solved", once more with tolerances 1e-10 and its
+    defaults, and the better answer (by :func:`cone_kkt`) is returned (measured: with 1e-12 and
+    the defaults clarabel may stop "AlmostSolved" with w off by 1e-2). Its accuracy is that of
+    an interior-point method: w to about 1e-6..1e-9 relative (measured)."""
     try:
         import clarabel
     except ImportError:                                        # pragma: no cover
@@ -462,25 +467,43 @@ def _clarabel_backend(problem: ConeProblem, *, tol, max_iter, warm_start) -> Bac
             cones.append([1, 1] if d == 1 else [int(d), int(d)])
     cones = [clarabel.NonnegativeConeT(k) if kind == 1 else clarabel.SecondOrderConeT(k)
              for kind, k in cones]
-    s = clarabel.DefaultSettings()
-    s.verbose = False
-    s.max_iter = max_iter or 200
-    # clarabel's gap and feasibility measures are quadratic in the angle error of boundary
-    # cones (see natural_residual): ask for 1e-4 tol (1e-14 at the default tol)
-    s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = s.tol_ktratio = max(min(tol, 1e-10) * 1e-4,
-                                                                      1e-15)
-    s.presolve_enable = False
-    solver = clarabel.DefaultSolver(Pu, -problem.q / sq, A, np.zeros(problem.m), cones, s)
-    sol = solver.solve()
-    w = np.asarray(sol.x, float) * (sq / sP)
-    lam = np.asarray(sol.z, float) * sq
-    cf = sla.cho_factor(problem.P)
-    w_free = sla.cho_solve(cf, problem.q)
+    try:
+        w_free = sla.cho_solve(sla.cho_factor(problem.P), problem.q)
+    except np.linalg.LinAlgError:
+        raise ParameterError("P", "matrix whose Cholesky factorisation fails",
+                             "symmetric positive definite") from None
+    best, seconds = None, []
+    attempts = (dict(tol=1e-12, static_regularization_constant=1e-10,
+                     iterative_refinement_reltol=1e-16, iterative_refinement_abstol=1e-16,
+                     iterative_refinement_max_iter=50),
+                dict(tol=1e-10))
+    for opts in attempts:                      # the second only if the first is not "Solved"
+        s = clarabel.DefaultSettings()
+        s.verbose = False
+        s.max_iter = max_iter or 200
+        s.presolve_enable = False
+        opts = dict(opts)
+        s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = s.tol_ktratio = opts.pop("tol")
+        for k, v in opts.items():
+            setattr(s, k, v)
+        sol = clarabel.DefaultSolver(Pu, -problem.q / sq, A, np.zeros(problem.m), cones,
+                                     s).solve()
+        seconds.append(float(sol.solve_time))
+        w = np.asarray(sol.x, float) * (sq / sP)
+        lam = np.asarray(sol.z, float) * sq
+        bad = max(cone_kkt(problem, w, lam, w_free).values()) \
+            if np.isfinite(w).all() and np.isfinite(lam).all() else np.inf
+        if best is None or bad < best[0]:
+            best = (bad, w, lam, sol)
+        if str(sol.status) == "Solved":
+            break
+    _, w, lam, sol = best
     return BackendOutput(w=w, lam=lam, iterations=int(sol.iterations),
                          history=[dict(residual=float("nan"), status=str(sol.status),
                                        bonded=None, limiting=None, apex=None)],
                          method=f"clarabel ({sol.status})",
-                         timings=dict(clarabel=float(sol.solve_time),
+                         timings=dict(clarabel=float(sol.solve_time), attempts=len(seconds),
+                                      clarabel_all=float(sum(seconds)),
                                       wall=time.perf_counter() - t0), w_free=w_free)
 
 

@@ -19,7 +19,7 @@ with ev = 0 (every direction of a cone whose v is in the polar cone, i.e. a bond
 of the size of the non-bonded directions only (d - 1 per boundary cone, d per apex cone). W is
 needed on those rows only: from one Cholesky P = U^T U, Y_E = U^-T C_E^T for the cones E that were
 ever active, W_EE = Y_E^T Y_E (cached, extended as E grows), as :mod:`solvers.lcp` computes W's
-columns lazily; once E would hold a third of all rows (and C is sparse) W is formed whole from
+columns lazily; once E would hold 3/4 of all rows (and C is sparse) W is formed whole from
 P^-1 (LAPACK potri), which is then cheaper. Every other product with W costs one solve with the
 factor per iteration.
 
@@ -101,7 +101,7 @@ class DualOperator:
         self.groups: dict = {}
         self.full = False
 
-    FULL_FRACTION = 1.0 / 3.0
+    FULL_FRACTION = 0.75      # measured: potri runs at about half the flop rate of trsm/syrk
 
     def solve(self, b):
         return sla.cho_solve(self.cf, b, check_finite=False)
@@ -220,7 +220,7 @@ def _kkt_iterate(problem, w, z, lam, Ctl, u_free):
              default=0.0)
     comp = float(np.abs(np.add.reduceat(z * lam, idx.offsets)).max()) if idx.n_cones else 0.0
     nat = float(np.abs(natural_residual(idx, z, lam, c * c * U / F)).max(initial=0.0))
-    return max(vz / (c * U), vl * c / F, comp / (U * F), nat / (c * U)), c * U
+    return max(vz / c / U, vl * c / F, comp / U / F, nat / c / U), c * U
 
 
 def _newton_direction(op, lamE, zE, gamma):
@@ -318,15 +318,28 @@ def ssn_solve(problem, *, tol: float = 1e-10, max_iter: int | None = None, warm_
     rho_ref = _natural(idx, z, lam, tau)
     history, status, it = [], "budget", 0
     t_newton = t_search = 0.0
+    polish = None                 # (lam, w, z, residual) before the one extra step at tol
     for it in range(max_iter + 1):
         Ctl = op.Ct(lam)
         res, zs = _kkt_iterate(problem, w, z, lam, Ctl, u_free)
         entry = dict(residual=res, **state_counts(cone_states(idx, z, zs)), cached=op.nE,
                      gamma=gamma)
         history.append(entry)
-        if res <= tol:
+        if polish is not None:
+            if res > polish[3]:                           # the extra step did not help
+                lam, w, z = polish[:3]
+                history[-1] = dict(history[-2], polish="rejected")
+                history[-2]["step"] = 0.0
             status = "converged"
             break
+        if res <= tol:
+            if it == 0:
+                status = "converged"
+                break
+            # at tol, one more full Newton step (kept if it does not increase the residual):
+            # in the quadratic phase it takes the answer to rounding, which matters where the
+            # residual bounds the error only like its square root (degenerate cones)
+            polish = (lam, w, z, res)
         if it == max_iter:
             break
         rowsE = op.rows
@@ -358,7 +371,10 @@ def ssn_solve(problem, *, tol: float = 1e-10, max_iter: int | None = None, warm_
         t, accepted = 1.0, False
         lt, zt = lam + d_full, z + Wd
         rho_t = _natural(idx, zt, lt, tau)
-        if rho_t <= kappa * rho_ref:                      # tier 1: the watchdog test
+        if polish is not None:
+            accepted = True
+            entry["test"] = "polish"
+        elif rho_t <= kappa * rho_ref:                      # tier 1: the watchdog test
             accepted, rho_ref = True, rho_t
             entry["test"] = "residual"
         while not accepted and t >= 1e-12:                # tier 2: Armijo on the envelope
@@ -409,6 +425,7 @@ def ipm_then_polish(problem, *, tol: float = 1e-10, max_iter: int | None = None,
     from .cone import BackendOutput, cone_kkt
     from .cone_ipm import ipm_solve
 
+    op = op or DualOperator(problem)            # refuses a P that is not positive definite
     t0 = time.perf_counter()
     w, lam, it, hist, ok = ipm_solve(problem, max_iter=max_iter or 80)
     t_ipm = time.perf_counter() - t0

@@ -191,6 +191,10 @@ def max_step(X, dX) -> np.ndarray:
     """The largest alpha >= 0 (inf if unbounded) with x + alpha dx in the cone, x strictly
     inside: the first positive root of det(x + alpha dx) = 0 (or of x_0 + alpha dx_0 = 0 for
     d = 1)."""
+    if X.shape[1] == 1:                        # the half-line: no double-root rounding
+        with np.errstate(divide="ignore"):
+            return np.where(dX[:, 0] < 0.0, -X[:, 0] / np.where(dX[:, 0] < 0, dX[:, 0], -1.0),
+                            np.inf)
     a = jdet(dX)
     b = X[:, 0] * dX[:, 0] - np.sum(X[:, 1:] * dX[:, 1:], axis=1)
     c = jdet(X)
