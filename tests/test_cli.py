@@ -30,7 +30,9 @@ from shellfriction.errors import SolverError
 
 TINY = ("--set", "N2=21", "--set", "N3=7")          # ~10 ms per Model A solve
 SUMMARY_KEYS = {"model", "parameters", "grid", "max_abs_u2", "min_u3", "limiting_equilibrium",
-                "contact", "solver"}
+                "limiting_fraction", "contact", "solver"}
+STATES = {"shell": ({"bonded", "limiting", "apex"}, "bonded"),      # (names, the at-rest one)
+          "two-body": ({"stick", "slip"}, "stick")}
 HALF_PI = math.pi / 2
 PNG, PDF = b"\x89PNG\r\n\x1a\n", b"%PDF"
 HYPO = settings(max_examples=40, deadline=None,
@@ -82,13 +84,15 @@ def check_summary(s: dict, model="shell", N2=31, N3=9):
         assert set(s[k]) == {"value", "x2"}
         assert all(isinstance(v, float) and math.isfinite(v) for v in s[k].values())
     c = s["contact"]
-    assert set(c) == {"x2", "u2", "u3", "state"}
+    extra = {"pressure", "shear"} if model == "two-body" else set()     # Model B's tractions
+    assert {"x2", "u2", "u3", "state"} <= set(c) <= {"x2", "u2", "u3", "state"} | extra
     assert all(len(c[k]) == N2 for k in c)
-    for k in ("x2", "u2", "u3"):
+    for k in set(c) - {"state"}:
         assert all(isinstance(v, float) and math.isfinite(v) for v in c[k])
     assert c["x2"] == sorted(c["x2"]) and abs(c["x2"][0] + HALF_PI) < 1e-12 \
         and abs(c["x2"][-1] - HALF_PI) < 1e-12
-    assert set(c["state"]) <= {"bonded", "limiting"}
+    names, at_rest = STATES[model]
+    assert set(c["state"]) <= names
     assert s["max_abs_u2"]["value"] == max(abs(v) for v in c["u2"])
     assert s["max_abs_u2"]["x2"] in c["x2"]
     assert s["min_u3"]["value"] == min(c["u3"]) and s["min_u3"]["x2"] in c["x2"]
@@ -97,10 +101,13 @@ def check_summary(s: dict, model="shell", N2=31, N3=9):
     for iv in lim:
         assert isinstance(iv, list) and len(iv) == 2 and iv[0] <= iv[1]
         assert -HALF_PI - 1e-12 <= iv[0] and iv[1] <= HALF_PI + 1e-12
-    n_limiting = sum(state == "limiting" for state in c["state"])
+    n_limiting = sum(state != at_rest for state in c["state"])
     assert (n_limiting == 0) == (lim == [])
+    f = s["limiting_fraction"]
+    assert isinstance(f, float) and 0 <= f <= 1 and (f == 0) == (n_limiting == 0)
     sv = s["solver"]
-    assert set(sv) == {"status", "iterations", "seconds"}
+    assert set(sv) == {"status", "iterations", "seconds", "kkt", "method", "linear_solver"}
+    assert isinstance(sv["method"], str) and isinstance(sv["kkt"], dict)
     assert isinstance(sv["status"], str) and isinstance(sv["iterations"], int)
     assert sv["iterations"] >= 0 and math.isfinite(sv["seconds"]) and sv["seconds"] >= 0
 
