@@ -453,3 +453,30 @@ def test_memory_check_of_a_serial_sweep(tmp_path):
         with pytest.raises(ResourceError, match="not enough memory"):
             sw.sweep(Case(N2=20001, N3=20001), "nu_F", [1.0], task="shell", progress=False,
                      **kw)
+
+
+def test_a_directory_written_before_new_case_keys_is_the_same_sweep(tmp_path, tiny):
+    """Case keys added since a directory was written take their defaults: the directory still
+    holds the same sweep and its cases are resumed."""
+    out = tmp_path / "sw"
+    sw.sweep(tiny, "nu_F", [0.5, 1.0], task=sweep_tasks.fake_result, out=out, workers=1,
+             progress=False)
+    newest = [k for k in ("linear_solver", "tau_axial", "dim", "condition_1_tol")
+              if k in tiny.to_dict()][:2]
+    assert newest
+    man = manifest(out)
+    for k in newest:
+        man["base_case"].pop(k)
+    man.pop("fingerprint")
+    (out / "manifest.json").write_text(json.dumps(man))
+    for name in man["files"]:
+        rec = json.loads((out / name).read_text())
+        for k in newest:
+            rec["case"].pop(k)
+        (out / name).write_text(json.dumps(rec))
+    again = sw.sweep(tiny, "nu_F", [0.5, 1.0], task=sweep_tasks.fake_result, out=out,
+                     workers=1, progress=False)
+    assert again.resumed == [0, 1]
+    with pytest.raises(sw.SweepConflictError, match="E = 8000.0 there, 9000.0 here"):
+        sw.sweep(tiny.replace(E=9000.0), "nu_F", [0.5], task=sweep_tasks.fake_result,
+                 out=out, workers=1, progress=False)

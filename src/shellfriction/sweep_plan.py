@@ -196,6 +196,18 @@ def _check_out(out: Path) -> None:
         raise ParameterError("out", str(out), "a writable directory", "permission denied")
 
 
+def _normalised(case_dict):
+    """A stored case dict as this version writes it (keys added since then take their
+    defaults, so an older directory of the same sweep is still recognised); unchanged if it
+    is not a valid case."""
+    if not isinstance(case_dict, dict):
+        return case_dict
+    try:
+        return _jsonable(Case.from_dict(case_dict).to_dict())
+    except Exception:                        # noqa: BLE001 - judged as it is
+        return case_dict
+
+
 def _differences(old: dict, plan: _Plan) -> str:
     """What differs between the sweep in a manifest and ``plan``, in words."""
     diffs = []
@@ -223,8 +235,8 @@ def _check_manifest(plan: _Plan) -> None:
     if man is None or man.get("kind") != "shellfriction-sweep":
         raise SweepConflictError(f"{plan.out} holds a {MANIFEST} that is not a shellfriction "
                                  "sweep manifest; choose another directory")
-    old = man.get("fingerprint") or fingerprint(man.get("base_case") or {},
-                                                man.get("param"), man.get("task"))
+    man["base_case"] = _normalised(man.get("base_case"))
+    old = fingerprint(man["base_case"] or {}, man.get("param"), man.get("task"))
     if old != plan.fingerprint:
         raise SweepConflictError(
             f"{plan.out} holds another sweep ({_differences(man, plan)}); its files would be "
@@ -243,7 +255,8 @@ def _resume(plan: _Plan, resume: bool) -> None:
             continue
         if resume and p.path is not None:
             old = _load_record(p.path)
-            if (old is not None and old.get("status") == "ok" and old.get("case") == p.case
+            if (old is not None and old.get("status") == "ok"
+                    and (old.get("case") == p.case or _normalised(old.get("case")) == p.case)
                     and old.get("task") == plan.task_name and old.get("param") == plan.param
                     and old.get("index") == p.index):
                 plan.records[p.index] = old
