@@ -133,6 +133,24 @@ def assert_results_equal(r, res):
         "parameters": json_params(res)}
 
 
+def expected_variables(res) -> list:
+    """Every netCDF variable a result must give (written out here, independently of the
+    writer's tables): coordinates, field components, contact and body arrays."""
+    if res.x1 is None:
+        comps, cart, extra = ("2", "3"), ("y", "z"), ["x2", "x3"]
+    else:
+        comps, cart, extra = ("1", "2", "3"), ("x", "y", "z"), ["x1", "x2", "x3"]
+    names = extra + list(cart) + [f"u{c}" for c in comps] + [f"U_{a}" for a in cart]
+    if res.u_bonded is not None:
+        names += [f"bonded_u{c}" for c in comps]
+    names += [f"contact_{k}" for k, v in res.contact.items() if np.ndim(v) >= 1]
+    if res.body is not None:
+        names += ["x3_body"] + [f"v{c}" for c in comps] + [f"body_{a}" for a in cart]
+        names += [f"body_U_{a}" for a in cart]
+        names += [f"body_{k}" for k in res.body if k not in ("x3", "v", "X", "U_cart")]
+    return names
+
+
 def tree(d: Path) -> dict:
     """{relative path: bytes} of every file under d, and every directory as None."""
     out = {}
@@ -215,7 +233,7 @@ def test_every_variable_has_units_and_long_name(request, tmp_path, which):
     p = io.write_netcdf(res, tmp_path / "r.nc")
     with xr.open_dataset(p, engine=io.netcdf_engine()) as ds:
         names = list(ds.variables)
-        assert len(names) == (19 if res.model == "shell" else 28)
+        assert sorted(names) == sorted(expected_variables(res))
         for name in names:
             attrs = ds[name].attrs
             assert isinstance(attrs.get("units"), str) and attrs["units"].strip(), name

@@ -6,14 +6,19 @@ importable, else netCDF4). The round trip is exact: the same float64 arrays, the
 dict, the :class:`SolverInfo`, the contact dict (state as int8), the body dict, ``u_bonded`` and
 the provenance.
 
-Every variable has ``units`` (UDUNITS strings: "m", "rad", "N m-2", "1" for a dimensionless
-number or a flag) and ``long_name`` (tables in :mod:`shellfriction.cf_metadata`): tractions and
-pressures are per unit area of the contact surface, nodal forces and multipliers per metre of
-cylinder (plane strain). Global attributes: Conventions, title, source, history, references, comment,
-date_created, model, the JSON strings ``parameters``, ``parameter_units``, ``solver``, ``extra``
-and ``provenance`` (see :mod:`shellfriction.provenance`), one ``param_<key>`` attribute per
-scalar parameter with its ``param_<key>_units``, and ``provenance_<key>`` for every scalar
-provenance entry (``provenance_git_revision``, ``provenance_python``,
+One code path for both dimensions: plane results on the dimensions (x2, x3), 3D results on
+(x1, x2, x3) (x1 restored on reading; it stays None for a plane result), contact arrays on
+(x2) or (x1, x2); the names are listed in :func:`to_dataset`.
+
+Every variable has ``units`` (UDUNITS strings: "m", "rad", "N m-2", "m2", "1" for a
+dimensionless number or a flag) and ``long_name`` (tables in :mod:`shellfriction.cf_metadata`):
+tractions and pressures are per unit area of the contact surface; nodal forces and multipliers
+per metre of cylinder in the plane (plane strain), in N in 3D. Global attributes: Conventions,
+title, source, history, references, comment, date_created, model, shellfriction_format (1 for
+plane results, 2 for 3D), the JSON strings ``parameters``, ``parameter_units``, ``solver``,
+``extra`` and ``provenance`` (see :mod:`shellfriction.provenance`), one ``param_<key>``
+attribute per scalar parameter with its ``param_<key>_units``, and ``provenance_<key>`` for
+every scalar provenance entry (``provenance_git_revision``, ``provenance_python``,
 ``provenance_solver_method``, ``provenance_solver_linear_solver``, ...).
 
 No NaN or infinity is ever written: :func:`to_dataset` raises
@@ -35,17 +40,24 @@ import numpy as np
 
 from . import provenance as _prov
 from .atomic import atomic_path, wrap_os_error
-from .cf_metadata import (BODY_META, BOOL_FLAGS, COMMENT, CONTACT_META, REFERENCES,
-                          STATE_MEANINGS, cf_units, parameter_units)
+from .cf_metadata import (BODY_META, BOOL_FLAGS, CONTACT_META, CONTACT_META_3D, REFERENCES,
+                          STATE_MEANINGS, body_meta, cf_units, comment, contact_meta,
+                          coordinate_meta, face_dims, field_variables, grid_dims,
+                          parameter_units)
 from .json_io import check_finite, to_jsonable
 from .results import Result, SolverInfo
 
-__all__ = ["FORMAT_VERSION", "CONTACT_META", "BODY_META", "STATE_MEANINGS", "cf_units",
+__all__ = ["FORMAT_VERSION", "LAYOUT_VERSION", "CONTACT_META", "CONTACT_META_3D", "BODY_META",
+           "STATE_MEANINGS", "cf_units",
            "parameter_units", "netcdf_engine", "to_dataset", "from_dataset", "write_netcdf",
            "read_netcdf", "linear_solver_name"]
 
-#: version of the netCDF layout written by :func:`to_dataset` (global attr ``shellfriction_format``)
-FORMAT_VERSION = 1
+#: newest netCDF layout that :func:`from_dataset` reads (global attr ``shellfriction_format``)
+FORMAT_VERSION = 2
+#: the layout written per dimension: 1 for plane results (the layout of earlier versions, which
+#: they read), 2 for 3D results (adds the x1 dimension; an earlier reader refuses the file with
+#: "upgrade shellfriction" instead of misreading it)
+LAYOUT_VERSION = {2: 1, 3: 2}
 CONVENTIONS = "CF-1.10"
 _KEY_ATTR = "shellfriction_key"        # variable attr: where the variable goes in the Result
 _DTYPE_ATTR = "shellfriction_dtype"    # variable attr: original dtype when stored differently
@@ -84,11 +96,11 @@ def netcdf_engine() -> str:
                           "install shellfriction[io]  (pip install 'shellfriction[io]')") from exc
 
 
-def _vector(a, name: str, shape: tuple) -> np.ndarray:
+def _vector(a, name: str, shape: tuple, dims: tuple) -> np.ndarray:
     a = np.asarray(a)
     if a.shape != shape:
         raise ValueError(f"result.{name} has shape {a.shape}, expected {shape}")
-    check_finite(a, f"result.{name}", ("component", "x2", "x3")[:a.ndim])
+    check_finite(a, f"result.{name}", ("component",) + tuple(dims))
     return a
 
 
@@ -125,15 +137,39 @@ def _attr_value(val):
     return None
 
 
-def _contact_variables(result: Result, N2: int, dv: dict) -> dict:
-    meta = CONTACT_META.get(str(result.model), {})
+def _face_dims_of(key: str, shape: tuple, sizes: dict, dim: int,
+                  extra: dict | None = None) -> tuple | None:
+    """The netCDF dimensions of an array of ``shape`` on the contact face (``sizes``: the face
+    dimensions and their lengths, in order; ``extra``: a further trailing dimension, e.g.
+    {"x3_body": Nb}), or None if it lives on none of them. A 1D array of a 3D face goes on x1 or
+    x2 by its key (x1, x2) or else by its length (x2 first)."""
+    extra = extra or {}
+    fd = tuple(sizes)
+    full = fd + tuple(extra)
+    if shape == tuple(sizes[d] for d in fd):
+        return fd
+    if extra and shape == tuple((sizes | extra)[d] for d in full):
+        return full
+    if dim == 3 and len(shape) == 1:
+        if key in sizes and shape == (sizes[key],):
+            return (key,)
+        for d in ("x2", "x1"):
+            if shape == (sizes[d],):
+                return (d,)
+    return None
+
+
+def _contact_variables(result: Result, sizes: dict, dv: dict) -> dict:
+    dim = result.dim
+    meta = contact_meta(result.model, dim)
     other = {}
     for key, val in (result.contact or {}).items():
         a = np.asarray(val)
-        if a.shape != (N2,) or a.dtype.kind not in "biuf":
+        dims = _face_dims_of(key, a.shape, sizes, dim) if a.dtype.kind in "biuf" else None
+        if dims is None:
             other[key] = val
             continue
-        dims, data, attrs = _array_variable(f"contact/{key}", a, ("x2",), meta.get(key))
+        dims, data, attrs = _array_variable(f"contact/{key}", a, dims, meta.get(key))
         if key == "state":
             if data.dtype != np.int8:
                 attrs.setdefault(_DTYPE_ATTR, str(data.dtype))
@@ -148,39 +184,41 @@ def _contact_variables(result: Result, N2: int, dv: dict) -> dict:
     return other
 
 
-def _body_variables(result: Result, N2: int, coords: dict, dv: dict) -> dict:
+def _body_variables(result: Result, sizes: dict, coords: dict, dv: dict) -> dict:
+    """The overlying body (Model B) on (x2, x3_body) or (x1, x2, x3_body)."""
+    dim = result.dim
     body = dict(result.body)
     xb = np.asarray(body.pop("x3"), dtype=float)
     check_finite(xb, "body.x3")
     Nb = len(xb)
-    gb = ("x2", "x3_body")
+    gb = grid_dims(dim, "x3_body")
+    where = "curve" if dim == 2 else "surface"
     coords["x3_body"] = ("x3_body", xb, _attrs("m", "normal coordinate x3 in the overlying "
-                                               "body (x3 = 0 on the contact curve)",
+                                               f"body (x3 = 0 on the contact {where})",
                                                **{_KEY_ATTR: "body/x3"}))
-    names = {"v": (("v2", "rad", "contravariant tangential displacement v^2 of the body"),
-                   ("v3", "m", "normal displacement v^3 of the body")),
-             "X": (("body_y", "m", "horizontal position y of the body node"),
-                   ("body_z", "m", "vertical position z of the body node")),
-             "U_cart": (("body_U_y", "m", "Cartesian displacement U_y of the body"),
-                        ("body_U_z", "m", "Cartesian displacement U_z of the body"))}
+    names = field_variables(dim, "body")
+    shape = (dim,) + tuple(sizes.values()) + (Nb,)
     other = {}
     for key, val in body.items():
         a = np.asarray(val) if not callable(val) else None
         if a is None or a.dtype.kind not in "biuf":
             other[key] = val
-        elif a.shape == (2, N2, Nb):
-            check_finite(a, f"body.{key}", ("component", "x2", "x3_body"))
+            continue
+        if a.shape == shape:
+            check_finite(a, f"body.{key}", ("component",) + gb)
             comps = names.get(key) or tuple(
                 (f"body_{key}_{c}", None, f"component {c} of body array {key!r} (no "
-                 "description recorded)") for c in (0, 1))
+                 "description recorded)") for c in range(dim))
             for c, (vname, unit, ln) in enumerate(comps):
                 var = (gb, a[c], _attrs(unit, ln, **{_KEY_ATTR: f"body/{key}/{c}"}))
                 (coords if key == "X" else dv)[vname] = var
-        elif a.shape in ((N2,), (N2, Nb)):
-            dims = ("x2",) if a.ndim == 1 else gb
-            dv[f"body_{key}"] = _array_variable(f"body/{key}", a, dims, BODY_META.get(key))
-        else:
+            continue
+        dims = _face_dims_of(key, a.shape, sizes, dim, {"x3_body": Nb})
+        if dims is None:
             other[key] = val
+        else:
+            dv[f"body_{key}"] = _array_variable(f"body/{key}", a, dims,
+                                                 body_meta(dim).get(key))
     return other
 
 
@@ -198,11 +236,11 @@ def _global_attrs(result: Result, prov: dict) -> dict:
         "source": f"shellfriction {version}",
         "history": f"{now} written by shellfriction {version} (shellfriction.io)",
         "references": REFERENCES,
-        "comment": COMMENT,
+        "comment": comment(result.dim),
         "date_created": now,
         "model": model,
         "shellfriction_version": version,
-        "shellfriction_format": np.int32(FORMAT_VERSION),
+        "shellfriction_format": np.int32(LAYOUT_VERSION[result.dim]),
     }
     params = dict(result.parameters or {})
     units = parameter_units(params)
@@ -234,50 +272,50 @@ def _dumps_at(obj, where: str) -> str:
     return json.dumps(to_jsonable(obj, where=where), allow_nan=False)
 
 
+def _coordinate(a, name: str) -> np.ndarray:
+    a = np.asarray(a, dtype=float)
+    if a.ndim != 1:
+        raise ValueError(f"result.{name} has shape {a.shape}, expected one dimension")
+    check_finite(a, f"result.{name}")
+    return a
+
+
 def to_dataset(result: Result, *, provenance: dict | None = None):
     """The result as an ``xarray.Dataset`` (CF-1.10; see the module docstring).
 
-    Dimensions ``x2`` (N2), ``x3`` (N3) and, for Model B, ``x3_body`` (N3b). Coordinates x2
-    (rad), x3 (m) and the physical node positions y, z (m) as 2D coordinates on (x2, x3) (and
-    body_y, body_z on (x2, x3_body)). Variables: u2 (rad), u3 (m), U_y, U_z (m); bonded_u2,
-    bonded_u3 if ``u_bonded``; every (N2,) contact array as ``contact_<key>`` on x2
-    (``contact_state`` int8 with flag_values / flag_meanings: Model A "bonded
-    limiting_equilibrium apex", Model B "stick slip"); for Model B v2, v3, body_U_y, body_U_z on
-    (x2, x3_body) and the other body arrays as ``body_<key>``. ``provenance`` defaults to
+    Plane (``result.x1 is None``): dimensions ``x2`` (N2), ``x3`` (N3); coordinates x2 (rad),
+    x3 (m) and the node positions y, z (m) on (x2, x3); variables u2 (rad), u3 (m), U_y, U_z
+    (m), bonded_u2, bonded_u3 if ``u_bonded``. 3D: dimensions ``x1`` (N1), ``x2``, ``x3``;
+    coordinates x1 (m), x2, x3 and x, y, z (m) on (x1, x2, x3); variables u1 (m), u2, u3, U_x,
+    U_y, U_z, bonded_u1, bonded_u2, bonded_u3. Every contact array as ``contact_<key>`` on the
+    contact face, (x2) or (x1, x2) (3D: x1 on x1, x2 on x2; ``contact_state`` int8 with
+    flag_values / flag_meanings: Model A "bonded limiting_equilibrium apex", Model B "stick
+    slip"); for Model B the body's components v2, v3 (3D: v1 first), body_U_y, body_U_z (3D:
+    body_U_x first) and positions body_y, body_z (body_x) on the grid dimensions with
+    ``x3_body`` for x3, and its other arrays as ``body_<key>``. ``provenance`` defaults to
     :func:`shellfriction.provenance.for_result` at the time of the call.
     """
     xr = _xarray()
-    x2 = np.asarray(result.x2, dtype=float)
-    x3 = np.asarray(result.x3, dtype=float)
-    check_finite(x2, "result.x2")
-    check_finite(x3, "result.x3")
-    N2, N3 = len(x2), len(x3)
-    g = ("x2", "x3")
-    u = _vector(result.u, "u", (2, N2, N3))
-    X = _vector(result.X, "X", (2, N2, N3))
-    U = _vector(result.U_cart, "U_cart", (2, N2, N3))
+    dim = result.dim
+    axes = {"x1": result.x1, "x2": result.x2, "x3": result.x3} if dim == 3 else \
+        {"x2": result.x2, "x3": result.x3}
+    axes = {k: _coordinate(v, k) for k, v in axes.items()}
+    g = grid_dims(dim)
+    shape = tuple(len(axes[d]) for d in g)
+    cmeta = coordinate_meta(dim)
+    coords = {d: (d, axes[d], _attrs(*cmeta[d])) for d in g}
+    dv = {}
+    for key, comps in field_variables(dim).items():
+        val = getattr(result, key)
+        if val is None and key == "u_bonded":
+            continue
+        a = _vector(val, key, (dim,) + shape, g)
+        for c, (name, unit, ln) in enumerate(comps):
+            (coords if key == "X" else dv)[name] = (g, a[c], _attrs(unit, ln))
 
-    coords = {
-        "x2": ("x2", x2, _attrs("rad", "angular coordinate x2 = theta along the contact curve")),
-        "x3": ("x3", x3, _attrs("m", "normal coordinate x3 (distance along the outward normal "
-                                "of the contact curve; x3 = 0 on the contact curve)")),
-        "y": (g, X[0], _attrs("m", "horizontal position y of the node")),
-        "z": (g, X[1], _attrs("m", "vertical position z of the node")),
-    }
-    dv = {
-        "u2": (g, u[0], _attrs("rad", "contravariant tangential displacement u^2 of the "
-                               "foundation")),
-        "u3": (g, u[1], _attrs("m", "normal displacement u^3 of the foundation")),
-        "U_y": (g, U[0], _attrs("m", "Cartesian displacement U_y of the foundation")),
-        "U_z": (g, U[1], _attrs("m", "Cartesian displacement U_z of the foundation")),
-    }
-    if result.u_bonded is not None:
-        ub = _vector(result.u_bonded, "u_bonded", (2, N2, N3))
-        dv["bonded_u2"] = (g, ub[0], _attrs("rad", "u^2 of the bonded (unconstrained) solution"))
-        dv["bonded_u3"] = (g, ub[1], _attrs("m", "u^3 of the bonded (unconstrained) solution"))
-
-    other_contact = _contact_variables(result, N2, dv)
-    other_body = _body_variables(result, N2, coords, dv) if result.body is not None else {}
+    sizes = {d: len(axes[d]) for d in face_dims(dim)}
+    other_contact = _contact_variables(result, sizes, dv)
+    other_body = _body_variables(result, sizes, coords, dv) if result.body is not None else {}
     if provenance is None:
         provenance = _prov.for_result(result, {"linear_solver": linear_solver_name(result)})
     attrs = _global_attrs(result, provenance)
@@ -288,7 +326,13 @@ def to_dataset(result: Result, *, provenance: dict | None = None):
     return xr.Dataset(data_vars=dv, coords=coords, attrs=attrs)
 
 
+_ORDER = ("x1", "x2", "x3", "x3_body")
+
+
 def _restore(var) -> np.ndarray:
+    """A variable's values with its dimensions in the Result's order (x1, x2, x3 / x3_body) and
+    its original dtype."""
+    var = var.transpose(*[d for d in _ORDER if d in var.dims])
     a = np.array(var.values)
     dt = var.attrs.get(_DTYPE_ATTR)
     return a.astype(dt) if dt else a
@@ -304,12 +348,9 @@ def from_dataset(ds) -> Result:
     if fmt > FORMAT_VERSION:
         raise ValueError(f"result file format {fmt} is newer than this shellfriction "
                          f"(reads <= {FORMAT_VERSION}): upgrade shellfriction")
-
-    def grid_var(name, dims=("x2", "x3")):
-        return np.array(ds[name].transpose(*dims).values)
-
-    def pair(n0, n1, dims=("x2", "x3")):
-        return np.stack([grid_var(n0, dims), grid_var(n1, dims)])
+    dim = 3 if "x1" in ds.dims else 2
+    fields = {key: np.stack([_restore(ds[name]) for name, _, _ in comps])
+              for key, comps in field_variables(dim).items() if comps[0][0] in ds.variables}
 
     contact = {}
     body = {}
@@ -323,33 +364,31 @@ def from_dataset(ds) -> Result:
         elif part == "body":
             k, _, comp = rest.partition("/")
             if comp:
-                body.setdefault(k, [None, None])[int(comp)] = \
-                    _restore(var.transpose("x2", "x3_body"))
-            elif var.ndim == 2:
-                body[k] = _restore(var.transpose("x2", "x3_body"))
+                body.setdefault(k, {})[int(comp)] = _restore(var)
             else:
                 body[k] = _restore(var)
     for k, v in body.items():
-        if isinstance(v, list):
-            body[k] = np.stack(v)
+        if isinstance(v, dict):
+            body[k] = np.stack([v[c] for c in sorted(v)])
     if "contact_other" in a:
         contact.update(json.loads(a["contact_other"]))
     if "body_other" in a:
         body.update(json.loads(a["body_other"]))
 
     sd = json.loads(a["solver"]) if "solver" in a else {"status": "unknown"}
-    fields = {f.name for f in dataclasses.fields(SolverInfo)}
-    solver = SolverInfo(**{k: v for k, v in sd.items() if k in fields})
+    names = {f.name for f in dataclasses.fields(SolverInfo)}
+    solver = SolverInfo(**{k: v for k, v in sd.items() if k in names})
     return Result(
         model=str(a["model"]),
         parameters=json.loads(a["parameters"]),
         x2=np.array(ds["x2"].values), x3=np.array(ds["x3"].values),
-        u=pair("u2", "u3"), X=pair("y", "z"), U_cart=pair("U_y", "U_z"),
+        u=fields["u"], X=fields["X"], U_cart=fields["U_cart"],
         contact=contact, solver=solver,
-        u_bonded=pair("bonded_u2", "bonded_u3") if "bonded_u2" in ds else None,
+        u_bonded=fields.get("u_bonded"),
         body=body or None,
         extra=json.loads(a["extra"]) if "extra" in a else {},
         provenance=json.loads(a["provenance"]) if "provenance" in a else {},
+        x1=np.array(ds["x1"].values) if dim == 3 else None,
     )
 
 
