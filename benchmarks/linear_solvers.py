@@ -14,8 +14,11 @@ matrix was loaded. SuperLU runs once (not ``--repeat`` times) where one factoris
 than a minute, and not at all where the fit of the smaller sizes projects more than
 ``--superlu-limit`` seconds (the projection is printed instead).
 
-    python benchmarks/linear_solvers.py [--repeat 3] [--threads 1,2] [--only 3d,2d]
-        [--sizes3d 17x65x17,25x73x13,33x97x17,33x129x33] [--sizes2d 201x41,1001x201]
+    python benchmarks/linear_solvers.py [--repeat 3] [--plan size:threads:backends;...]
+
+The Schur complement is timed for multifrontal everywhere and for the other direct backends in
+2D only (in 3D SuperLU's contact-last LU and the generic fallback's m column solves are far
+slower than a plain factorisation).
 """
 
 from __future__ import annotations
@@ -115,6 +118,7 @@ def measure_times(size, threads, repeat, backends, superlu_schur):
     rng = np.random.default_rng(0)
     b, B = rng.standard_normal(n), rng.standard_normal((n, 100))
     res = {be: {} for be in backends}
+    base = _rss()
     with threadpool_limits(threads):
         w = np.arange(min(n, 300))                 # warm-up: first calls load code and BLAS
         for be in backends:
@@ -127,6 +131,8 @@ def measure_times(size, threads, repeat, backends, superlu_schur):
                 t = time.perf_counter()
                 F = factorize(K, be, structure=st)
                 R.setdefault("factor", []).append(time.perf_counter() - t)
+                if r == 0 and be == backends[0]:    # the first factorisation in this process
+                    R["first_rss"] = dict(peak=_rss(), increment=_rss() - base)
                 t = time.perf_counter()
                 x = F.solve(b)
                 R.setdefault("solve", []).append(time.perf_counter() - t)
@@ -144,7 +150,7 @@ def measure_times(size, threads, repeat, backends, superlu_schur):
                 R.setdefault("info", {k: v for k, v in F.info.items()
                                       if isinstance(v, (int, float, str))})
                 del F
-                if be != "amg-cg" and (be != "superlu" or superlu_schur):
+                if be == "multifrontal" or (be != "amg-cg" and superlu_schur):
                     t = time.perf_counter()
                     F = factorize(K, be, schur=top, structure=st)
                     S = F.schur(copy=False)
@@ -193,18 +199,19 @@ def fit_exponent(ns, ts):
     return float(p[0]), (lambda n: float(np.exp(np.polyval(p, np.log(n)))))
 
 
+#: (size, BLAS thread counts, backends) measured by default: the full set on the target grid,
+#: the direct solvers on the others (see the module docstring)
+PLAN = ("17x65x17:1,2:superlu,multifrontal,cholespy,amg-cg;25x73x13:1:superlu,multifrontal;"
+        "33x97x17:1:superlu,multifrontal;33x129x33:1,2:superlu,multifrontal;"
+        "201x41:1,2:superlu,multifrontal,cholespy;1001x201:1:superlu,multifrontal")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--child", help=argparse.SUPPRESS)
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--threads", default="1,2")
-    ap.add_argument("--only", default="3d,2d")
-    ap.add_argument("--sizes3d", default="17x65x17,25x73x13,33x97x17,33x129x33")
-    ap.add_argument("--sizes2d", default="201x41,1001x201")
-    ap.add_argument("--backends", default="superlu,multifrontal,cholespy,amg-cg")
+    ap.add_argument("--plan", default=PLAN, help="size:threads:backends;... (default: %(default)s)")
     ap.add_argument("--superlu-limit", type=float, default=900.0)
-    ap.add_argument("--big", default="33x129x33",
-                    help="sizes where only superlu (if projected in time), multifrontal, amg-cg run")
     a = ap.parse_args(argv)
     if a.child:
         job = json.loads(a.child)
@@ -216,32 +223,28 @@ def main(argv=None):
 
     from shellfriction.solvers.linear import available_backends
     avail = available_backends()
-    backends = [b for b in a.backends.split(",") if avail.get(b, (False,))[0]]
-    threads = [int(t) for t in a.threads.split(",")]
     print(f"# linear solvers, {platform.machine()} {os.cpu_count()} cores, "
-          f"python {platform.python_version()}, {time.strftime('%Y-%m-%d')}")
+          f"python {platform.python_version()}, {time.strftime('%Y-%m-%d')}, --repeat {a.repeat}")
     print("# backends: " + ", ".join(f"{k} ({'yes' if ok else 'no: ' + why})"
                                      for k, (ok, why) in avail.items()))
-    sizes = ([s for s in a.sizes3d.split(",") if s] if "3d" in a.only else []) + \
-            ([s for s in a.sizes2d.split(",") if s] if "2d" in a.only else [])
     rows, fits = [], {}
-    for size in sizes:
+    for item in a.plan.split(";"):
+        size, ths, bes_ = item.split(":")
         _child(dict(kind="build", size=size))                # fill the cache, untimed
+        threads = [int(t) for t in ths.split(",")]
+        dim = len(size.split("x"))
         for th in threads:
-            bes = [b for b in backends if size not in a.big.split(",")
-                   or b in ("superlu", "multifrontal", "amg-cg")]
-            key = (len(size.split("x")), th)
-            if "superlu" in bes and key in fits and len(fits[key][0]) >= 3:
-                ns, ts = fits[key]
-                _, proj = fit_exponent(ns, ts)
-                n_est = _n_of(size)
-                if proj(n_est) > a.superlu_limit:
+            bes = [b for b in bes_.split(",") if avail.get(b, (False,))[0]]
+            if "superlu" in bes and len(fits.get(dim, ([], []))[0]) >= 3:
+                _, proj = fit_exponent(*fits[dim])
+                if proj(_n_of(size)) > a.superlu_limit:
                     bes.remove("superlu")
                     rows.append(dict(size=size, threads=th, note=f"superlu not run: projected "
-                                     f"{proj(n_est):.0f} s from the fit of the smaller sizes"))
+                                     f"{proj(_n_of(size)):.0f} s (factorisation) from the fit "
+                                     "of the smaller sizes at 1 thread"))
                     _print_rows(rows[-1:])
             r = _child(dict(kind="times", size=size, threads=th, repeat=a.repeat, backends=bes,
-                            superlu_schur=len(size.split("x")) == 2))
+                            superlu_schur=dim == 2))
             if "error" in r:
                 rows.append(dict(size=size, threads=th, note="failed: " + r["error"]))
                 _print_rows(rows[-1:])
@@ -249,15 +252,18 @@ def main(argv=None):
             for be in (bes if th == threads[0] else []):       # memory: first thread count
                 mem = {}
                 for mode in ("factor", "schur"):
-                    if mode == "schur" and (be == "amg-cg" or (be == "superlu" and key[0] == 3)):
+                    if mode == "schur" and (be == "amg-cg" or (be != "multifrontal" and dim == 3)):
+                        continue
+                    if be == bes[0] and mode == "factor":  # measured in the timing process
+                        mem[mode] = r["backends"][be]["first_rss"]
                         continue
                     mem[mode] = _child(dict(kind="memory", size=size, threads=th, backend=be,
                                             mode=mode))
                 r["backends"][be]["memory"] = mem
-            if "superlu" in r["backends"]:
-                fits.setdefault(key, ([], []))
-                fits[key][0].append(r["n"])
-                fits[key][1].append(r["backends"]["superlu"]["factor"])
+            if "superlu" in r["backends"] and th == 1 and dim == 3:
+                fits.setdefault(dim, ([], []))
+                fits[dim][0].append(r["n"])
+                fits[dim][1].append(r["backends"]["superlu"]["factor"])
             rows.append(r)
             _print_rows([r])
             sys.stdout.flush()
