@@ -329,6 +329,7 @@ _BAD_3D = {                                   # the dimension-general keys, wher
     "surface_z": (SURFACE_3D, BAD_FORMULAS),
     "linear_solver": ((), _not_in(("auto", "superlu", "multifrontal", "pardiso", "cholespy",
                                    "amg-cg"))),
+    "friction_law": ((), _not_in(getattr(config, "FRICTION_LAWS", ()))),
 }
 BAD.update({k: v for k, v in _BAD_3D.items() if k in config.KEYS})
 

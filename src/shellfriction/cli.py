@@ -6,7 +6,8 @@ Exit status, one meaning each:
 * 2: a user error: a bad parameter value or key, a bad option (argparse's errors included), an
   unreadable or unsuitable input file, an existing file where a directory is wanted, a sweep
   directory in use by another sweep or holding another sweep, a case too large for the memory
-  of this machine (unless ``--no-memory-check``);
+  of this machine (unless ``--no-memory-check``), an output that cannot be written (a full
+  disk, a blocked name: nothing is left half-written);
 * 3: a failure: a solver failed (or reported a status other than "converged"), a sweep in
   which any case failed (the finished cases are kept; the message says where the errors are)
   or whose process pool broke;

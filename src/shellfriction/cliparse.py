@@ -108,7 +108,8 @@ def _range_text(key: str) -> str:
         (lo, hi, lo_open, hi_open, _), fallback = optional[key]
         return (f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
                 f" (default: {fallback})")
-    choices = {"profile": "PROFILE_KINDS", "surface": "SURFACE_KINDS", "ends": "END_KINDS"}
+    choices = {"profile": "PROFILE_KINDS", "surface": "SURFACE_KINDS", "ends": "END_KINDS",
+               "friction_law": "FRICTION_LAWS"}
     if key in choices and hasattr(config, choices[key]):
         return " | ".join(getattr(config, choices[key]))
     if key == "linear_solver":
