@@ -439,8 +439,9 @@ def random_cases(seed=2024, n=30):
 def check_returned_fields(case, res):
     """The returned fields solve the discrete problem, recomputed here from the Result (not
     from the solver's report): with the friction force q_k that the foundation's tangential
-    rows imply, every other equation holds (scaled residual < 1e-8; measured <= 1.5e-10 on the
-    random sample; the foundation field halved gives O(1)), q obeys the Coulomb bound
+    rows imply, every other equation holds (scaled residual < 1e-8 plus ten times the rounding
+    floor; measured <= 1.5e-10 on the random sample; the foundation field halved gives O(1)), q
+    obeys the Coulomb bound
     |q_k| <= ν_F λ⁺_k φ_k, sliding nodes sit on it and oppose their slip. (The stick law
     q = -ν_F λ φ s/ε is not rechecked: at ε = 1e-10 m its stiffness turns the rounding of the
     slip of two recovered fields into relative force errors up to 2e-5 in the condensed path.)"""
@@ -451,7 +452,11 @@ def check_returned_fields(case, res):
     q = -R[S.iu2]
     R[S.iu2] += q
     R[S.iv2] -= q
-    assert S.scaled_norm(R) < 1e-8
+    # the floor of any floating-point x: eps |A| |x| (large near the friction capacity, where
+    # an almost circular body slides by metres: 3.9e-8 at b = 1.875, ν_F = 0.125, τ ratio 2)
+    nf = S.nU + S.nV
+    floor = np.finfo(float).eps * np.linalg.norm((abs(S.A) @ np.abs(x))[:nf]) / S.f_scale
+    assert S.scaled_norm(R) < 1e-8 + 10 * floor
     lam, s = x[S.il], res.contact["gap"]
     cap = S.nu_F * np.maximum(lam, 0.0) * S.phi
     scale = cap.max()

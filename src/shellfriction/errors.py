@@ -39,6 +39,18 @@ class ConvergenceError(SolverError):
     """An iterative solver did not reach its tolerance within its iteration budget."""
 
 
+class ResourceError(ShellFrictionError):
+    """A case needs more memory than the machine has (:func:`shellfriction.resources.
+    check_memory`), detected before anything is allocated. ``estimate`` holds the
+    :class:`~shellfriction.resources.MemoryEstimate`, ``available`` the bytes available and
+    ``source`` where that number comes from. The message is one line and says how to go ahead
+    anyway (``--no-memory-check``, ``check_memory=False``)."""
+
+    def __init__(self, message: str, estimate=None, available=None, source: str = ""):
+        super().__init__(message)
+        self.estimate, self.available, self.source = estimate, available, source
+
+
 def check_positive(name: str, value, unit: str = "") -> float:
     """Return ``float(value)`` or raise :class:`ParameterError` unless it is finite and > 0."""
     v = _as_float(name, value, "(0, inf)" + (f" {unit}" if unit else ""))
