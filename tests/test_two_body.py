@@ -216,7 +216,7 @@ def _interface_resultant(S, c, res):
     return (ct["multiplier"] * N + ct["friction_force"] * T / S.phi).sum(axis=1)
 
 
-_PATHS = {"default": lambda c, S: tb.solve(c, system=S),
+_PATHS = {"default": lambda c, S: tb.solve(c),
           "sparse": lambda c, S: tb.solve(c, system=S, condensed=False),
           "continuation": lambda c, S: tb.solve(c, system=S, start="zero")}
 
@@ -414,6 +414,7 @@ def expected_failure(case, exc) -> bool:
     capacity is exceeded, or when τ_max/τ₀ exceeds the capstan bound."""
     return (isinstance(exc, ConvergenceError)
             and ("friction capacity is probably exceeded" in str(exc)
+                 or "no static equilibrium exists" in str(exc)
                  or case.tau_max / case.tau_0 > capstan_bound(case.nu_F)))
 
 
@@ -518,7 +519,9 @@ def test_capstan_classification():
     assert not expected_failure(low, np.linalg.LinAlgError("singular matrix"))
     with pytest.raises(ConvergenceError) as ei:
         tb.solve(low)
-    assert "friction capacity is probably exceeded" in str(ei.value)
+    # the diagnosis names the capstan bound and the ratio
+    assert "no static equilibrium exists" in str(ei.value)
+    assert "1.369" in str(ei.value) and "= 2 " in str(ei.value)
 
 
 from hypothesis import HealthCheck, given, settings  # noqa: E402

@@ -43,6 +43,7 @@ INF = math.inf
 PROFILE_KINDS = ("ellipse", "circle", "formula", "points")
 SURFACE_KINDS = ("elliptic-cylinder", "limb", "formula")
 END_KINDS = ("free", "clamped", "symmetric")
+FRICTION_LAWS = ("kikuchi-oden", "coulomb")
 #: keys that only mean something in 3D: a non-default value with dim = 2 is refused
 KEYS_3D = ("surface", "length", "N1", "ends", "a_end", "b_end", "bulge", "tau_axial",
            "surface_x", "surface_y", "surface_z")
@@ -112,6 +113,7 @@ class Case:
     surface_z: str = ""         # m, formula surface: z(x1, x2)
     # --- solver settings
     linear_solver: str = "auto"  # -, sparse backend: auto (stated rule), superlu, multifrontal, ...
+    friction_law: str = "kikuchi-oden"  # -, Model B: kikuchi-oden (the paper's) or coulomb (exact)
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -137,6 +139,8 @@ class Case:
                     raise ParameterError(k, v, "one of: " + ", ".join(SURFACE_KINDS))
                 if k == "ends" and v not in END_KINDS:
                     raise ParameterError(k, v, "one of: " + ", ".join(END_KINDS))
+                if k == "friction_law" and v not in FRICTION_LAWS:
+                    raise ParameterError(k, v, "one of: " + ", ".join(FRICTION_LAWS))
                 if k == "linear_solver" and v != "auto" and v not in available_backends():
                     raise ParameterError(k, v, "auto or one of: " + ", ".join(available_backends()))
                 if k in ("profile_y", "profile_z") and self.profile == "formula" \
@@ -296,7 +300,7 @@ KEYS = tuple(f.name for f in dataclasses.fields(Case))
 FLOAT_KEYS = tuple(k for k in KEYS if k in _FLOAT_RANGES)
 INT_KEYS = tuple(k for k in KEYS if k in _INT_RANGES)
 STR_KEYS = ("profile", "profile_y", "profile_z", "surface", "ends", "surface_x", "surface_y",
-            "surface_z", "linear_solver")
+            "surface_z", "linear_solver", "friction_law")
 UNITS = ({k: r[4] for k, r in _FLOAT_RANGES.items()} | {k: "" for k in INT_KEYS}
          | {k: r[0][4] for k, r in _OPTIONAL_FLOATS.items()}
          | {"surface_x": "m", "surface_y": "m", "surface_z": "m"})
@@ -306,7 +310,7 @@ GROUPS = {"geometry": ("a", "b", "L", "condition_1_tol"), "foundation": ("E_bar"
           "grid": ("N2", "N3", "N3_body", "N1"),
           "three_d": ("dim", "surface", "length", "ends", "a_end", "b_end", "bulge",
                       "surface_x", "surface_y", "surface_z"),
-          "solver": ("linear_solver",)}
+          "solver": ("linear_solver", "friction_law")}
 
 
 # ------------------------------------------------------------------------ value checking

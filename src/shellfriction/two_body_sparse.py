@@ -1,8 +1,11 @@
-"""Model B: the two-body Coulomb law of static friction (paper, section 3, "The Two-Body Coulomb's
-Law of Static Friction"), i.e. the modified Kikuchi–Oden law between the overlying elastic body
-and the elastic foundation, solved by a semismooth Newton method with ε-continuation.
+"""Model B in the plane on the full sparse system: the modified Kikuchi–Oden law between the
+overlying elastic body and the elastic foundation (paper, section 3), solved by semismooth
+Newton on every unknown of both bodies with ε-continuation. This is the package's second,
+independent implementation of the plane Model B (the default path, :mod:`shellfriction.two_body`,
+condenses both bodies onto the interface in any dimension); it is the fallback of that path in
+the plane and the cross-check of its tests.
 
-Bodies (plane strain, both discretised by :class:`~shellfriction.foundation.ElasticBody`, Q1 in
+Bodies (plane strain, both discretised by :class:`~shellfriction.elasticity.ElasticBody`, Q1 in
 the curvilinear components on the same chart X̄ = σ + x³N):
 
 * the foundation, x³ ∈ (-L, 0), Lamé (λ̄, μ̄) of (Ē, ν̄), bottom row x³ = -L clamped, sides free;
@@ -445,15 +448,12 @@ def solve(case, *, eps_schedule=None, tol: float = 1e-10, max_iter: int = 400,
           stage_tol: float = 1e-6, stage_max_iter: int = 40, lm: float = 1e-3,
           x0=None, eps0=None, ratio: float = 0.1, max_refinements: int = 6,
           predictor: bool = True, stall_window: int | None = 8,
-          system: TwoBodySystem | None = None, start: str = "tied",
-          condensed: bool = True) -> Result:
+          system: TwoBodySystem | None = None, start: str = "tied") -> Result:
     """Solve Model B by semismooth Newton.
 
     ``start="tied"`` (default): one linear solve for the bonded solution, the
     :func:`tied_predictor`, then Newton directly at the target ε (2–7 steps on the paper's
-    sweeps) — by default on the interface unknowns alone (:func:`solve_condensed`, the same
-    discrete problem statically condensed), else (``condensed=False``, or if the condensed
-    Newton fails) on the full sparse system; if that does not converge either, the
+    sweeps) on the full sparse system; if that does not converge, the
     ε-continuation from x = 0 below takes over (and the result says so in ``extra["start"]``). ``start="zero"``: the ε-continuation from x = 0
     (or ``x0``), robust on every case of the comparison sweeps and tested as such.
 
@@ -501,11 +501,6 @@ def solve(case, *, eps_schedule=None, tol: float = 1e-10, max_iter: int = 400,
         t0 = time.perf_counter()
         sys_ = system if system is not None else assemble(case)
         t_asm = time.perf_counter() - t0
-        if sys_.f_scale > 0.0 and condensed:
-            try:
-                return solve_condensed(case, tol=tol, system=sys_)
-            except (ConvergenceError, np.linalg.LinAlgError, RuntimeError):
-                pass                        # the sparse Newton below, then the continuation
         if sys_.f_scale > 0.0:
             eps = float(case.epsilon)
             y0 = tied_predictor(sys_, eps)
@@ -727,129 +722,3 @@ class _EpsCase:
         d = _params(self._case)
         d["epsilon"] = self.epsilon
         return d
-
-
-# ------------------------------------------------------------------ condensed Newton
-def _body_schur(body: ElasticBody, f, backend: str = "auto"):
-    """Schur complement of the overlying body on its contact face (x³ = 0), and the condensed
-    load: S_B = K_cc - K_ci K_ii⁻¹ K_ic, g_B = f_c - K_ci K_ii⁻¹ f_i (K_ii is SPD: the contact
-    face holds the body like a clamp), by one factorisation of the package's linear-solver
-    protocol. Returns S_B, g_B and a function recovering V from v_c."""
-    g, d = body.grid, body.dim
-    bot = g.face("bottom").nodes
-    c = np.concatenate([g.dofs(bot, k) for k in range(d)])
-    F = factorize(body.K.tocsr(), backend, schur=c, structure=grid_structure(g.shape, d))
-    return F.schur(), F.condensed_rhs(f), lambda vc: F.recover(f, vc)
-
-
-def _foundation_schur(fnd: ElasticBody, free, backend: str = "auto"):
-    """Schur complement of the foundation (bottom clamped) on its top face, by one
-    factorisation carrying it (:func:`~shellfriction.solvers.linear.factorize`). Returns S_F, the
-    factorisation and the positions of the face DOFs in ``free``."""
-    g, d = fnd.grid, fnd.dim
-    top = g.face("top").nodes
-    contact = np.searchsorted(free, np.concatenate([g.dofs(top, k) for k in range(d)]))
-    F = factorize(fnd.K[free][:, free].tocsr(), backend, schur=contact,
-                  structure=grid_structure(g.shape, d, free))
-    return F.schur(), F, contact
-
-
-def solve_condensed(case, *, tol: float = 1e-10, max_iter: int = 40, system=None) -> Result:
-    """Model B by semismooth Newton on the interface unknowns alone (static condensation).
-
-    Both bodies are linear away from the interface, so the discrete problem of :func:`solve`
-    reduces exactly to 3·N2 unknowns z = (u², u³, w) on x³ = 0 (v³ = u³, v² = u² + w): with the
-    Schur complements S_F (foundation top row, one contact-last factorisation) and S_B (body
-    bottom row) and the body's condensed load g_B,
-
-        R₁ = (S_F u)₂ + q,   R₂ = (S_F u)₃ + (S_B v - g_B)₃,   R₃ = (S_B v - g_B)₂ - q,
-
-    where λ = (S_B v - g_B)₃ is the normal interface force and q = -ν_F λ⁺ φ g_ε(φ w) the friction
-    force, as in :func:`solve`. Newton (dense steps, backtracking line search) starts from the
-    condensed tied predictor; the fields are recovered with one solve per body. Raises
-    ConvergenceError if Newton does not converge (``solve`` then falls back to the sparse path).
-    """
-    t0 = time.perf_counter()
-    sys_ = system if system is not None else assemble(case)
-    t_asm = time.perf_counter() - t0
-    N = sys_.N2
-    eps = float(case.epsilon)
-    fV = sys_.F[sys_.nU:sys_.nU + sys_.nV]
-    backend = getattr(case, "linear_solver", None) or "auto"
-    SF, FF, cF = _foundation_schur(sys_.foundation, sys_.free, backend)
-    SB, gB, recover_V = _body_schur(sys_.body, fV, backend)
-    t_schur = time.perf_counter() - t0 - t_asm
-    phi, nuF = sys_.phi, sys_.nu_F
-    fscale = max(float(np.linalg.norm(gB)), 1e-300)
-
-    def parts(z):
-        u = z[:2 * N]
-        v = np.concatenate([z[:N] + z[2 * N:], z[N:2 * N]])
-        rF = SF @ u
-        rB = SB @ v - gB
-        return u, v, rF, rB
-
-    def fun(z, jacobian=True):
-        u, v, rF, rB = parts(z)
-        lam = rB[N:]
-        s = phi * z[2 * N:]
-        q, dq_dl, dq_ds, _ = sys_.law(s, lam, eps)
-        R = np.concatenate([rF[:N] + q, rF[N:] + rB[N:], rB[:N] - q])
-        if not jacobian:
-            return R, None
-        # dv/dz = [[I, 0, I], [0, I, 0]]
-        SBz = np.hstack([SB[:, :N], SB[:, N:], SB[:, :N]])
-        SFz = np.hstack([SF, np.zeros((2 * N, N))])
-        dl = SBz[N:]                                     # dλ/dz
-        dq = dq_dl[:, None] * dl
-        dq[:, 2 * N:] += np.diag(dq_ds * phi)
-        J = np.vstack([SFz[:N] + dq, SFz[N:] + SBz[N:], SBz[:N] - dq])
-        return R, J
-
-    def norm(R):
-        return float(np.linalg.norm(R) / fscale)
-
-    def state(z):
-        _, _, _, rB = parts(z)
-        return (tuple(np.abs(phi * z[2 * N:]) >= eps), tuple(rB[N:] > 0))
-
-    # tied predictor: w = 0, (S_F + S_B) u = g_B, then the stick slips that carry its shear
-    u0 = np.linalg.solve(SF + SB, gB)
-    rB0 = SB @ u0 - gB
-    q0, lam0 = rB0[:N], rB0[N:]
-    w0 = np.zeros(N)
-    ok = lam0 > 0
-    w0[ok] = -q0[ok] * eps / (nuF * lam0[ok] * phi[ok]) / phi[ok]
-    z0 = np.concatenate([u0, w0])
-    nr = newton(fun, z0, tol=tol, max_iter=max_iter, norm=norm, line_search=True, state=state,
-                stall_window=8)
-    if not nr.converged:
-        raise ConvergenceError(f"condensed two-body Newton did not converge: {nr.message}")
-    z = nr.x
-    u, v, rF, rB = parts(z)
-    lam = rB[N:]
-    q = sys_.law(phi * z[2 * N:], lam, eps)[0]
-    # recover the fields: the foundation carries -q, -λ on its top row; the body from v
-    Ffree = np.zeros(sys_.nU)
-    Ffree[cF] = np.concatenate([-q, -lam])
-    Ufree = FF.solve(Ffree)
-    V = recover_V(v)
-    x = np.concatenate([Ufree, V, lam])
-    y = sys_.to_solver(x)
-    info = SolverInfo(status="converged",
-                      message=f"converged: {nr.iterations} condensed Newton steps at eps = "
-                              f"{eps:.3g} m from the tied predictor, scaled residual "
-                              f"{nr.history[-1]:.2e}",
-                      iterations=nr.iterations, seconds=time.perf_counter() - t0,
-                      residual_history=[float(r) for r in nr.history],
-                      timings=dict(assembly=t_asm, schur=t_schur, **nr.timings),
-                      method="newton+condensed", n_factorisations=2, n_solves=FF.n_solves,
-                      linear_solver=FF.backend)
-    extra = dict(start="tied", condensed=True, eps_stages=[eps],
-                 stage_iterations=[nr.iterations],
-                 stages=[dict(eps=eps, iterations=nr.iterations, converged=True,
-                              residual=nr.history[-1], tol=tol, message=nr.message)],
-                 n_dofs=int(sys_.n), n_interface=3 * N, d_ref=sys_.d_ref, tol=tol,
-                 n_sliding=int(np.sum(np.abs(phi * z[2 * N:]) >= eps)),
-                 n_tension=int(np.sum(lam < 0)))
-    return _result(sys_, y, eps, info, extra, _params(case))

@@ -1,0 +1,385 @@
+"""Model B condensed onto the shared interface, in any dimension, with the paper's regularised
+(modified Kikuchi–Oden) law or the exact Coulomb law (paper, section 3).
+
+Both bodies are linear away from the interface ω (the foundation's top face = the overlying
+body's bottom face, shared nodes), so the discrete two-body problem reduces exactly to the
+interface unknowns. With S_F the foundation's Schur complement on its free face DOFs (bottom
+clamped), S_B and g_B the body's Schur complement and condensed load on the same DOFs (one
+factorisation each, :func:`~shellfriction.solvers.linear.factorize`), the unknowns are
+
+    z = (u, w):  u the foundation's face displacement (u^α, u³),
+                 w = v_T - u_T the relative tangential displacement (v³ = u³: normal continuity),
+
+and with v = u + E_T w, r_F = S_F u, r_B = S_B v - g_B the interface equations are
+
+    R_uT = (r_F)_T + q,   R_uN = (r_F)_N + (r_B)_N,   R_w = (r_B)_T - q,
+
+where λ = (r_B)_N is the normal force on the body (the computed normal stress, weak continuity
+of T³₃; the pressure p = λ/ΔA with ΔA the node's area) and q the friction force on the body's
+tangential DOFs: q = Rᵀ t with R the Cholesky factor of the surface metric a_αβ at the node
+(s = R w is the physical slip vector, the paper's (v^β - u^β) in the surface metric) and t the
+physical friction force:
+
+* ``kikuchi-oden`` (default, the paper's): t = -ν_F λ⁺ g_ε(s), g_ε(s) = s / max(|s|, ε)
+  (ERRATA: the functional K(|s| - ½ε) / ½K|s|²/ε, continuous at |s| = ε); stick where |s| < ε;
+* ``coulomb`` (exact, no ε): t is an unknown with the Alart–Curnier complementarity function
+  C = t - Π_{D(ν_F λ⁺)}(t - ρ s) = 0, Π_D the projection onto the disk of radius ν_F λ⁺:
+  stick (s = 0, |t| ≤ ν_F λ⁺) or slip (t = -ν_F λ⁺ s/|s|), ρ > 0 an augmentation stiffness.
+
+λ⁺ = max(λ, 0): a node in tension carries no friction (normal continuity stays bilateral; such
+nodes are reported). The generalised Jacobian is exact (d g_ε/ds = I/ε on the stick branch,
+(I - ŝŝᵀ)/|s| on the sliding one; the disk projection's Jacobian likewise), so semismooth Newton
+converges superlinearly once the branch partition settles.
+
+Globalisation (:func:`solve_interface`): start from the bonded (tied, w = 0) solution with the
+stick slips (Kikuchi–Oden) or shear forces (Coulomb) that carry its shear; Newton with
+backtracking on the scaled residual; if that fails, continuation in the load shape, from the
+balanced load (τ_max = τ₀) to the target in adaptive steps, each stage warm-started from the
+last. Both laws with the computed normal stress are positively homogeneous in the loads except
+through ε, so a continuation in the load *magnitude* would not help; the load shape is what moves
+the interface from stick to slip. Where the steps shrink below a minimum before the target, no
+static equilibrium was found on the path: the failure names the load ratio reached and the
+capstan bound e^{ν_F θ} of the profile's turning angle θ (Euler–Eytelwein: a thin body in
+tension on a convex profile holds at most that ratio).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+
+from .elasticity import ElasticBody
+from .errors import ConvergenceError
+from .solvers.linear import factorize, grid_structure
+
+LAWS = ("kikuchi-oden", "coulomb")
+
+
+@dataclass
+class Interface:
+    """The condensed interface problem (see the module docstring for the equations).
+
+    Layout: ``uf`` are the free face DOFs (component-major over the face nodes, the same set
+    for both bodies); ``iT``, ``iN`` positions in ``uf`` of the tangential / normal DOFs; the
+    w (and t) entries are ordered like ``iT``; ``node_T`` the face node of each w entry,
+    ``node_N`` of each normal DOF; R (nW × nW) the block-diagonal Cholesky factor with s = R w."""
+
+    SF: np.ndarray
+    SB: np.ndarray
+    gB0: np.ndarray             # body's condensed load, balanced load shape
+    gB1: np.ndarray             # ... target loads
+    iT: np.ndarray
+    iN: np.ndarray
+    node_T: np.ndarray
+    node_N: np.ndarray
+    R: np.ndarray
+    area: np.ndarray            # area weight of every face node (m² in 3D, m per m in 2D)
+    nu_F: float
+    eps: float
+    law: str
+    rho: float                  # Alart–Curnier augmentation (N/m)
+    n_nodes: int
+    f_scale: float
+    theta: float = 1.0          # load-shape parameter: g_B = gB0 + theta (gB1 - gB0)
+    timings: dict = field(default_factory=dict)
+
+    @property
+    def nU(self) -> int:
+        return self.SF.shape[0]
+
+    @property
+    def nW(self) -> int:
+        return self.iT.size
+
+    @property
+    def n(self) -> int:
+        return self.nU + self.nW * (2 if self.law == "coulomb" else 1)
+
+    @property
+    def gB(self) -> np.ndarray:
+        return self.gB0 + self.theta * (self.gB1 - self.gB0)
+
+    # ------------------------------------------------------------------ pieces
+    def split(self, z):
+        z = np.asarray(z, float)
+        u = z[:self.nU]
+        w = z[self.nU:self.nU + self.nW]
+        t = z[self.nU + self.nW:] if self.law == "coulomb" else None
+        return u, w, t
+
+    def body_face(self, u, w):
+        v = u.copy()
+        v[self.iT] += w
+        return v
+
+    def node_norm(self, x):
+        """|x| per w-group (the node's tangential vector), broadcast back to the entries."""
+        n2 = np.bincount(self.node_T, weights=x * x, minlength=self.n_nodes)
+        return np.sqrt(n2)[self.node_T]
+
+    def lam_T(self, lam_N):
+        """λ of each w entry's node (λ lives on the normal DOFs)."""
+        full = np.zeros(self.n_nodes)
+        full[self.node_N] = lam_N
+        return full[self.node_T]
+
+    # ------------------------------------------------------------------ the law
+    def ko(self, s, lamT):
+        """Kikuchi–Oden: t = -ν_F λ⁺ g_ε(s); returns t, ∂t/∂s (nW × nW), ∂t/∂λ (nW,), slide."""
+        ns = self.node_norm(s)
+        slide = ns >= self.eps
+        lp = np.maximum(lamT, 0.0)
+        den = np.where(slide, ns, self.eps)
+        g = s / den
+        t = -self.nu_F * lp * g
+        # ∂g/∂s: I/ε (stick) or (I - ŝŝᵀ)/|s| (slide), block-diagonal per node
+        same = self.node_T[:, None] == self.node_T[None, :]
+        shat = np.where(slide, s / np.where(ns > 0, ns, 1.0), 0.0)
+        Dg = (np.eye(self.nW) - np.where(slide[:, None], shat[:, None] * shat[None, :], 0.0)
+              * same) / den[:, None]
+        dt_ds = -self.nu_F * lp[:, None] * Dg
+        dt_dl = -self.nu_F * (lamT > 0) * g
+        return t, dt_ds, dt_dl, slide
+
+    def disk(self, y, r):
+        """Π_{D(r)}(y) per node and its derivatives ∂/∂y (nW × nW), ∂/∂r (nW,), outside mask."""
+        ny = self.node_norm(y)
+        out = ny > r
+        safe = np.where(ny > 0, ny, 1.0)
+        yhat = y / safe
+        P = np.where(out, r * yhat, y)
+        same = self.node_T[:, None] == self.node_T[None, :]
+        fac = np.where(out, r / safe, 1.0)
+        D = fac[:, None] * (np.eye(self.nW) - np.where(out[:, None], yhat[:, None] * yhat[None, :],
+                                                       0.0) * same)
+        dr = np.where(out, yhat, 0.0)
+        return P, D, dr, out
+
+    # ------------------------------------------------------------------ residual
+    def residual(self, z, jacobian=True):
+        u, w, t = self.split(z)
+        v = self.body_face(u, w)
+        rF = self.SF @ u
+        rB = self.SB @ v - self.gB
+        lam = rB[self.iN]
+        lamT = self.lam_T(lam)
+        s = self.R @ w
+        if self.law == "coulomb":
+            r = self.nu_F * np.maximum(lamT, 0.0)
+            y = t - self.rho * s
+            P, D, dr, _ = self.disk(y, r)
+            C = t - P
+            tq = t
+        else:
+            tq, dt_ds, dt_dl, _ = self.ko(s, lamT)
+        q = self.R.T @ tq
+        RuT = rF[self.iT] + q
+        RuN = rF[self.iN] + lam
+        Rw = rB[self.iT] - q
+        Ru = np.empty(self.nU)
+        Ru[self.iT], Ru[self.iN] = RuT, RuN
+        R = np.concatenate([Ru, Rw] + ([C] if self.law == "coulomb" else []))
+        if not jacobian:
+            return R, None
+        nU, nW = self.nU, self.nW
+        # derivatives of r_B and λ with respect to (u, w)
+        dRB = np.hstack([self.SB, self.SB[:, self.iT]])              # ∂r_B/∂(u, w)
+        dlam = dRB[self.iN]                                          # ∂λ/∂(u, w)
+        # map λ (normal DOFs) -> λ of the w entries
+        pos = np.full(self.n_nodes, -1)
+        pos[self.node_N] = np.arange(self.node_N.size)
+        Lmap = pos[self.node_T]                                      # row of dlam for each w
+        dlamT = dlam[Lmap] * (Lmap >= 0)[:, None]
+        J = np.zeros((self.n, self.n))
+        J[:nU, :nU] = self.SF
+        J[self.iN, :nU + nW] += dlam
+        J[nU:nU + nW, :nU + nW] = dRB[self.iT]
+        if self.law == "coulomb":
+            J[self.iT, nU + nW:] += self.R.T
+            J[nU:nU + nW, nU + nW:] -= self.R.T
+            # C = t - Π(t - ρ R w, ν_F λ⁺): ∂C/∂t = I - D, ∂C/∂w = ρ D R, ∂C/∂λ = -dr ν_F H
+            J[nU + nW:, nU + nW:] = np.eye(nW) - D
+            J[nU + nW:, nU:nU + nW] += self.rho * D @ self.R
+            J[nU + nW:, :nU + nW] -= (dr * self.nu_F * (lamT > 0))[:, None] * dlamT
+        else:
+            dq = self.R.T @ (dt_dl[:, None] * dlamT)                  # via λ
+            dq[:, nU:] += self.R.T @ dt_ds @ self.R                  # via s = R w
+            J[self.iT, :nU + nW] += dq
+            J[nU:nU + nW, :nU + nW] -= dq
+        return R, J
+
+    def norm(self, R) -> float:
+        return float(np.linalg.norm(R) / self.f_scale)
+
+    def state(self, z) -> tuple:
+        """The branch partition: slide mask of the w entries and the contact mask λ > 0."""
+        u, w, t = self.split(z)
+        v = self.body_face(u, w)
+        lam = (self.SB @ v - self.gB)[self.iN]
+        s = self.R @ w
+        if self.law == "coulomb":
+            y = t - self.rho * s
+            slide = self.node_norm(y) > self.nu_F * np.maximum(self.lam_T(lam), 0.0)
+        else:
+            slide = self.node_norm(s) >= self.eps
+        return (np.packbits(slide).tobytes(), np.packbits(lam > 0).tobytes())
+
+    # ------------------------------------------------------------------ starts
+    def tied(self) -> np.ndarray:
+        """The bonded start: w = 0, (S_F + S_B) u = g_B; the stick slips (Kikuchi–Oden) or
+        the friction forces (Coulomb) that carry the bonded shear."""
+        u = sla.solve(self.SF + self.SB, self.gB, assume_a="pos")
+        rB = self.SB @ u - self.gB
+        qn = rB[self.iT]                                   # the shear the friction must carry
+        t = np.linalg.solve(self.R.T, qn)
+        w = np.zeros(self.nW)
+        if self.law == "coulomb":
+            return np.concatenate([u, w, t])
+        lamT = self.lam_T(rB[self.iN])
+        ok = lamT > 0
+        s = np.zeros(self.nW)
+        s[ok] = -t[ok] * self.eps / (self.nu_F * lamT[ok])
+        w = np.linalg.solve(self.R, s)
+        return np.concatenate([u, w])
+
+
+# ====================================================================== building and solving
+def build(fnd: ElasticBody, free_F, body: ElasticBody, free_B, fB0, fB1, *, nu_F, eps, law,
+          backend="auto", rho_factor: float = 1.0) -> tuple:
+    """Condense both bodies onto the interface. ``free_F``/``free_B``: free DOFs of each body
+    (full-vector indices); fB0, fB1: the body's load vectors for the balanced and the target
+    load shapes. Returns (Interface, FF, FB, face) with FF, FB the factorisations (for the
+    recovery of the fields) and face the dict of face index data."""
+    t0 = time.perf_counter()
+    d = fnd.dim
+    m = d - 1
+    gF, gB = fnd.grid, body.grid
+    topF = gF.face("top").nodes
+    botB = gB.face("bottom").nodes
+    nf = topF.size
+    faceF = np.concatenate([topF + k * gF.n_nodes for k in range(d)])
+    faceB = np.concatenate([botB + k * gB.n_nodes for k in range(d)])
+    freeF_mask = np.isin(faceF, free_F)
+    freeB_mask = np.isin(faceB, free_B)
+    if not np.array_equal(freeF_mask, freeB_mask):
+        raise ValueError("the two bodies must hold the same interface DOFs")
+    cF = np.searchsorted(free_F, faceF[freeF_mask])
+    cB = np.searchsorted(free_B, faceB[freeB_mask])
+    KF = fnd.K[free_F][:, free_F].tocsr()
+    KB = body.K[free_B][:, free_B].tocsr()
+    FF = factorize(KF, backend, schur=cF, structure=grid_structure(gF.shape, d, free_F))
+    FB = factorize(KB, backend, schur=cB, structure=grid_structure(gB.shape, d, free_B))
+    SF, SB = FF.schur(), FB.schur()
+    gB0 = FB.condensed_rhs(fB0[free_B])
+    gB1 = FB.condensed_rhs(fB1[free_B])
+    t_schur = time.perf_counter() - t0
+    comp = np.repeat(np.arange(d), nf)[freeF_mask]
+    node = np.tile(np.arange(nf), d)[freeF_mask]
+    iT = np.flatnonzero(comp < m)
+    iN = np.flatnonzero(comp == m)
+    # order the w entries node by node (the per-node blocks of R contiguous)
+    iT = iT[np.lexsort((comp[iT], node[iT]))]
+    node_T, comp_T = node[iT], comp[iT]
+    # surface metric at the face nodes and its Cholesky factor on the free tangential comps
+    S = fnd.chart.surface_chart.at(gF.face("top").grid.points()) if m == 2 else \
+        fnd.chart.surface_chart.at(gF.x2[None])
+    a = S.a
+    R = np.zeros((iT.size, iT.size))
+    for k in np.unique(node_T):
+        sel = np.flatnonzero(node_T == k)
+        Fc = comp_T[sel]
+        Rk = np.linalg.cholesky(a[np.ix_(Fc, Fc, [k])][:, :, 0]).T
+        R[np.ix_(sel, sel)] = Rk
+    area = S.sqrt_a * gF.face("top").grid.weights().ravel() if m == 2 else \
+        S.sqrt_a * gF.weights_along(0)
+    diag = np.diag(SB)[iT]
+    rho = rho_factor * float(np.mean(diag / np.diag(R) ** 2)) if iT.size else 1.0
+    f_scale = max(float(np.linalg.norm(gB1)), float(np.linalg.norm(gB0)), 1e-300)
+    I = Interface(SF=SF, SB=SB, gB0=gB0, gB1=gB1, iT=iT, iN=iN, node_T=node_T, node_N=node[iN],
+                  R=R, area=area, nu_F=float(nu_F), eps=float(eps), law=law, rho=rho,
+                  n_nodes=nf, f_scale=f_scale, timings=dict(schur=t_schur))
+    face = dict(cF=cF, cB=cB, mask=freeF_mask, comp=comp, node=node, nf=nf)
+    return I, FF, FB, face
+
+
+@dataclass
+class InterfaceSolution:
+    """What :func:`solve_interface` returns: z, the Newton record and the path taken."""
+
+    z: np.ndarray
+    iterations: int
+    history: list
+    stages: list
+    method: str
+    seconds: float
+    converged: bool = True
+    message: str = ""
+
+
+def _newton(I: Interface, z0, tol, max_iter):
+    from .solvers.newton import newton
+
+    return newton(I.residual, z0, tol=tol, max_iter=max_iter, norm=I.norm, line_search=True,
+                  state=I.state, stall_window=8)
+
+
+def solve_interface(I: Interface, *, tol: float = 1e-10, max_iter: int = 60,
+                    min_step: float = 1.0 / 512, max_stages: int = 200) -> InterfaceSolution:
+    """Semismooth Newton on the interface equations (see the module docstring): from the tied
+    start at the target loads; if that fails, continuation in the load shape θ ∈ [0, 1]
+    (g_B = g_B0 + θ(g_B1 - g_B0), θ = 0 the balanced load τ_max = τ₀), steps doubled after an
+    easy stage (≤ 4 Newton steps) and halved after a failed one, down to ``min_step``. Raises
+    ConvergenceError (with the last converged θ in ``.theta``) when no path reaches θ = 1."""
+    t0 = time.perf_counter()
+    history, stages = [], []
+    I.theta = 1.0
+    nr = _newton(I, I.tied(), tol, max_iter)
+    history += nr.history
+    stages.append(dict(theta=1.0, start="tied", iterations=nr.iterations,
+                       converged=nr.converged, residual=nr.history[-1]))
+    if nr.converged:
+        return InterfaceSolution(nr.x, nr.iterations, history, stages, "newton+tied",
+                                 time.perf_counter() - t0)
+    # continuation in the load shape from the balanced load
+    I.theta = 0.0
+    nr = _newton(I, I.tied(), tol, max_iter)
+    history += nr.history
+    total = nr.iterations
+    stages.append(dict(theta=0.0, start="tied", iterations=nr.iterations,
+                       converged=nr.converged, residual=nr.history[-1]))
+    if not nr.converged:
+        I.theta = 1.0
+        err = ConvergenceError(f"two-body interface Newton did not converge even at the "
+                               f"balanced load (tau_max = tau_0): {nr.message}")
+        err.theta, err.z, err.history, err.stages = 0.0, nr.x, history, stages
+        raise err
+    z, th, step = nr.x, 0.0, 0.25
+    while th < 1.0 and len(stages) < max_stages:
+        nxt = min(1.0, th + step)
+        I.theta = nxt
+        nr = _newton(I, z, tol if nxt == 1.0 else max(tol, 1e-8), max_iter)
+        history += nr.history
+        total += nr.iterations
+        stages.append(dict(theta=nxt, start="previous", iterations=nr.iterations,
+                           converged=nr.converged, residual=nr.history[-1]))
+        if nr.converged:
+            z, th = nr.x, nxt
+            if nr.iterations <= 4:
+                step = min(2 * step, 0.5)
+            continue
+        step *= 0.5
+        if step < min_step:
+            break
+    if th < 1.0:
+        I.theta = 1.0
+        err = ConvergenceError(f"two-body interface Newton: the load-shape continuation "
+                               f"stopped at theta = {th:.4g} of the target (step below "
+                               f"{min_step:g})")
+        err.theta, err.z, err.history, err.stages = th, z, history, stages
+        raise err
+    I.theta = 1.0
+    return InterfaceSolution(z, total, history, stages, "newton+load-continuation",
+                             time.perf_counter() - t0)
