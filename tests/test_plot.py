@@ -354,3 +354,15 @@ def test_missing_matplotlib_is_actionable(results, tmp_path, monkeypatch):
     with pytest.raises(ImportError, match=r"shellfriction\[plot\]"):
         plot.plot_fields(results[0], tmp_path / "f")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_deformed_figure_needs_a_3d_result(results, tmp_path):
+    """The deformed-surface figure is 3D only: a plane result gets one error naming
+    result.dim, and no file is written."""
+    from shellfriction.errors import ParameterError
+
+    for res in results:
+        assert res.dim == 2
+        with pytest.raises(ParameterError, match=r"result\.dim.*3"):
+            plot.plot_deformed(res, tmp_path / "d")
+    assert list(tmp_path.iterdir()) == []

@@ -47,7 +47,8 @@ __all__ = ["DPI", "STYLE", "FIGSIZE_FIELDS", "FIGSIZE_CONTACT", "FIGSIZE_CONTACT
            "FIGSIZE_SWEEP", "PARAMS", "Param", "STATE_LABELS", "END_ZONE", "RE_FORMULA",
            "param_label", "paper_default", "scale_note", "fields_figure", "contact_figure",
            "sweep_figure", "plot_fields", "plot_contact", "plot_sweep", "plot_result",
-           "fields_caption", "contact_caption", "sweep_caption"]
+           "fields_caption", "contact_caption", "sweep_caption", "deformed_figure",
+           "plot_deformed", "deformed_caption"]
 
 DPI = 150
 #: figure sizes in inches (width, height); PNG pixel size = round(size * DPI)
@@ -282,7 +283,12 @@ def _pi_ticks(ax, x):
 
 # ========================================================================== field on section
 def fields_figure(result, title: str | None = None):
-    """The figure of :func:`plot_fields`, unsaved."""
+    """The figure of :func:`plot_fields`, unsaved (3D: :func:`shellfriction.plot3d.
+    fields_figure`, the cross-sections x¹ = -ℓ/2, 0, +ℓ/2)."""
+    if result.dim == 3:
+        from .plot3d import fields_figure as build3
+
+        return build3(result, title)
     matplotlib, _ = _mpl()
     body = result.body
     with matplotlib.rc_context(STYLE):
@@ -327,6 +333,10 @@ def plot_fields(result, path, title: str | None = None) -> list[Path]:
 
 def fields_caption(result) -> str:
     """Caption of the fields figure (plain text)."""
+    if result.dim == 3:
+        from .plot3d import fields_caption as caption3
+
+        return caption3(result)
     g = f"grid N2 × N3 = {result.N2} × {result.N3}"
     body = ("; the overlying body's v², v³ (the band outside the contact curve, "
             f"{len(result.body['x3'])} nodes across) share each panel's colour scale"
@@ -340,15 +350,22 @@ def fields_caption(result) -> str:
 
 # ============================================================================ contact curve
 def contact_figure(result, title: str | None = None):
-    """The figure of :func:`plot_contact`, unsaved (built in :mod:`shellfriction.contactplot`)."""
-    from .contactplot import contact_figure as build
+    """The figure of :func:`plot_contact`, unsaved (built in :mod:`shellfriction.contactplot`;
+    3D: the states on the unrolled contact surface, :func:`shellfriction.plot3d.contact_figure`)."""
+    if result.dim == 3:
+        from .plot3d import contact_figure as build
+    else:
+        from .contactplot import contact_figure as build
 
     return build(result, title)
 
 
 def contact_caption(result) -> str:
     """Caption of the contact figure (plain text, with this result's numbers)."""
-    from .contactplot import contact_caption as caption
+    if result.dim == 3:
+        from .plot3d import contact_caption as caption
+    else:
+        from .contactplot import contact_caption as caption
 
     return caption(result)
 
@@ -361,8 +378,32 @@ def plot_contact(result, path, title: str | None = None) -> list[Path]:
     eps. State-1 zones within :data:`END_ZONE` rad of an end get zoom panels with every node
     marked. The body's trace v², v³ of Model B is not drawn (it differs from u², u³ by the
     slip, invisible at this scale; :func:`contact_caption` states by how much).
-    Returns ``[png, pdf]``."""
+    3D results: the states and u¹, u², u³ on the unrolled contact surface
+    (:func:`shellfriction.plot3d.contact_figure`). Returns ``[png, pdf]``."""
     return _styled(contact_figure, path, result, title)
+
+
+def deformed_figure(result, scale: float | None = None, title: str | None = None):
+    """The figure of :func:`plot_deformed`, unsaved (3D results only)."""
+    from .plot3d import deformed_figure as build
+
+    return build(result, scale, title)
+
+
+def deformed_caption(result, scale: float | None = None) -> str:
+    """Caption of the deformed figure (plain text, with this result's numbers)."""
+    from .plot3d import deformed_caption as caption
+
+    return caption(result, scale)
+
+
+def plot_deformed(result, path, scale: float | None = None,
+                  title: str | None = None) -> list[Path]:
+    """The deformed contact surface X + s·U of a 3D result in a 3D view, coloured by state
+    and by |U|, with the undeformed outline; ``scale`` s defaults to
+    :func:`shellfriction.plot3d.deformed_scale` and is written on the figure. A 2D result is
+    refused (ParameterError naming ``result.dim``). Returns ``[png, pdf]``."""
+    return _styled(deformed_figure, path, result, scale, title)
 
 
 # ==================================================================================== sweeps
@@ -500,9 +541,13 @@ def sweep_caption(param: str) -> str:
 # ==================================================================================== bundle
 def plot_result(result, outdir) -> list[Path]:
     """Write ``<model>_fields.png/.pdf`` and ``<model>_contact.png/.pdf`` into ``outdir``
-    (created if needed); returns the four paths."""
+    (created if needed), and for a 3D result also ``<model>_deformed.png/.pdf``; returns the
+    paths (four, six in 3D) in that order."""
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     stem = str(result.model)
-    return (plot_fields(result, outdir / f"{stem}_fields")
-            + plot_contact(result, outdir / f"{stem}_contact"))
+    out = (plot_fields(result, outdir / f"{stem}_fields")
+           + plot_contact(result, outdir / f"{stem}_contact"))
+    if result.dim == 3:
+        out += plot_deformed(result, outdir / f"{stem}_deformed")
+    return out
