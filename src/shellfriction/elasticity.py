@@ -18,6 +18,11 @@ written out,
 for the DOF of component c at corner a. The matrix is symmetric, and positive definite once a
 face is clamped. The same class serves the foundation (x³ ∈ (-L, 0), bottom clamped) and the
 overlying body of Model B (x³ ∈ (0, h)).
+
+Elements (``element=``): "q1" (the default, described above) locks as ν → ½; "q2p1" is the
+locking-free Q2-P1disc discretisation of the same energy (biquadratic displacements on
+macro-cells of 3^d grid nodes, odd node counts, a discontinuous P1 pressure condensed per cell;
+:mod:`shellfriction.mixed`), with the same nodes, DOF layout and SPD stiffness.
 """
 
 from __future__ import annotations
@@ -30,7 +35,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from .chart import FoundationChart
+from .errors import ParameterError
 from .mesh import StructuredGrid
+from .mixed import ELEMENTS, MixedQ2P1, warn_if_locking
 
 _GAUSS2 = np.array([-1.0, 1.0]) / np.sqrt(3.0)
 #: 2D face aliases kept from the plane code: x² = -π/2 is "left", x² = +π/2 "right"
@@ -65,18 +72,39 @@ class ElasticBody:
     component-major, see :mod:`shellfriction.mesh`).
 
     chart : FoundationChart of dimension d = grid.dim; grid : StructuredGrid (x³ last);
-    lam, mu : Lamé parameters (Pa)."""
+    lam, mu : Lamé parameters (Pa); element : "q1" (default) or "q2p1" (locking-free, odd node
+    counts, see :mod:`shellfriction.mixed`). An element that locks at ν = λ/(2(λ + μ)) emits a
+    :class:`~shellfriction.mixed.LockingWarning` (:func:`~shellfriction.mixed.trust`)."""
 
     chart: FoundationChart
     grid: StructuredGrid
     lam: float
     mu: float
+    element: str = "q1"
     chunk: int = 2048
     _cache: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self):
         if self.chart.d != self.grid.dim:
             raise ValueError(f"a {self.chart.d}D chart on a {self.grid.dim}D grid")
+        if self.element not in ELEMENTS:
+            raise ParameterError("element", self.element, "one of: " + ", ".join(ELEMENTS))
+        if self.element == "q2p1":
+            self._cache["mixed"] = MixedQ2P1(self.chart, self.grid, self.lam, self.mu)
+        warn_if_locking(self.lam, self.mu, self.element)
+
+    @property
+    def mixed(self) -> MixedQ2P1 | None:
+        """The Q2-P1disc discretisation (element "q2p1": pressure, quadrature), else None."""
+        return self._cache.get("mixed")
+
+    def pressure(self, U) -> np.ndarray:
+        """Element "q2p1": the pressure coefficients p_h = -λ Π_h ∇_k u^k (Pa), (cells, d + 1)
+        (:meth:`~shellfriction.mixed.MixedQ2P1.pressure`)."""
+        if self.mixed is None:
+            raise ParameterError("element", self.element, "'q2p1'",
+                                 "the displacement element 'q1' has no pressure unknown")
+        return self.mixed.pressure(U)
 
     @property
     def dim(self) -> int:
@@ -153,7 +181,9 @@ class ElasticBody:
 
         Per cell, with B the (d², d·2^d) strain matrix at a Gauss point, the element matrix is
         Σ_q w_q √g [λ (g^ij B_ij)ᵀ(g^kl B_kl) + 2μ B_ijᵀ g^ik g^jl B_kl], evaluated as batched
-        matrix products."""
+        matrix products. Element "q2p1": :attr:`shellfriction.mixed.MixedQ2P1.K`."""
+        if self.mixed is not None:
+            return self.mixed.K
         cells = self._cells
         ne, nc = cells.shape
         d, nn = self.dim, self.grid.n_nodes
@@ -192,7 +222,9 @@ class ElasticBody:
     def body_load(self, f) -> np.ndarray:
         """Consistent load of a body force density ``f(*coords) -> (d, ...)`` (N/m³, Cartesian
         components, a function of the curvilinear coordinates): F_(c,a) = ∫ f·g_c N_a √g dx
-        (2^d Gauss points per cell)."""
+        (2^d Gauss points per cell; "q2p1": 3^d per macro-cell)."""
+        if self.mixed is not None:
+            return self.mixed.body_load(f)
         G, flat = self._gauss_geometry
         N, _, _, _ = self._reference
         d, nn = self.dim, self.grid.n_nodes
@@ -215,8 +247,11 @@ class ElasticBody:
     def face_load(self, face: str, traction) -> np.ndarray:
         """Consistent load of a physical traction on a face: ``traction(*coords) -> (d, ...)``
         (N/m², Cartesian). F_(c,a) = ∫ t·g_c N_a dA, with dA the face's physical area element
-        (3-point Gauss per face axis; in 2D a face is an edge and dA its arc length)."""
+        (3-point Gauss per face axis; in 2D a face is an edge and dA its arc length; "q2p1":
+        its quadratic shape functions, 4 points per face axis)."""
         face = FACE_ALIASES.get(face, face)
+        if self.mixed is not None:
+            return self.mixed.face_load(face, traction)
         g = self.grid
         F0 = g.face(face)
         d, nn = self.dim, g.n_nodes
@@ -317,10 +352,19 @@ class ElasticBody:
             out.update(T32=T3[0, sel], shear=T3[0, sel] / psi)
         return out
 
+    def face_weights(self, face: str) -> np.ndarray:
+        """Consistent nodal weights ∫ N_a over a face in the parameters (C order over the face's
+        nodes): the tensor trapezoid weights for "q1", Simpson's for "q2p1". A nodal force r_a
+        of a smooth traction t is ≈ t_a √(det g_face) × this weight."""
+        face = FACE_ALIASES.get(face, face)
+        if self.mixed is not None:
+            return self.mixed.face_weights(face)
+        return self.grid.face(face).grid.weights().ravel()
+
     def reaction_traction(self, U, F_other=None, row: int = -1, face: str | None = None) -> dict:
         """Variationally consistent traction on a face: the nodal reaction r = K U - F_other
         (F_other: all loads except those on that face) on the face's DOFs, divided by the area
-        weights. Second-order accurate inside the face (the finite-difference
+        weights (:meth:`face_weights`). Second-order accurate inside the face (the finite-difference
         :meth:`traction_trace` is first order). Returns the physical normal traction σ·N
         (``normal``), the Cartesian traction vector (``vector``, (d, face nodes)) and in 2D the
         tangential one σ·T (``tangential``)."""
@@ -336,7 +380,7 @@ class ElasticBody:
         base = Gn.base.reshape(d, d, -1)[:, :, sel]
         gm = Gn.g.reshape(d, d, -1)[:, :, sel]
         keep = [k for k in range(d) if k != F0.axis]
-        dA = np.sqrt(np.abs(_detstack(gm[np.ix_(keep, keep)]))) * F0.grid.weights().ravel()
+        dA = np.sqrt(np.abs(_detstack(gm[np.ix_(keep, keep)]))) * self.face_weights(F0.name)
         contra = np.einsum("kln,cln->ckn", _invstack(gm), base)                # g^k
         rk = np.array([r[sel + c * nn] for c in range(d)])                    # r_c = t·g_c dA
         vec = np.einsum("ckn,kn->cn", contra, rk) / dA

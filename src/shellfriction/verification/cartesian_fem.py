@@ -20,16 +20,26 @@ elements are 9-node isoparametric quadrilaterals (``MeshQuad2`` / ``ElementQuad2
 boundary nodes lie on the exact curves; ``order=1`` gives straight-edged bilinear Q1 elements.
 Boundary parts are identified by the integer (i, j) grid indices of the vertices, never by
 physical-coordinate tests.
+
+``mixed=True`` solves the same problem by the Taylor–Hood mixed method (an independent
+locking-free element, valid up to ν = 1/2 inclusive): isoparametric Q2 displacements and a
+*continuous* Q1 pressure p = -λ div U (Pa), the symmetric indefinite saddle-point system
+
+    [ A   Bᵀ ] [U]   [F]      A = ∫ 2μ ε(U):ε(V),  B = -∫ q div U,  C = ∫ p q / λ
+    [ B  -C  ] [p] = [0],     (C = 0 at ν = 1/2: the incompressible limit),
+
+solved by SuperLU. Nothing is condensed; it shares neither the element, nor the components,
+nor the pressure space with the package's curvilinear Q2-P1disc.
 """
 
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sps
 from scipy.sparse.linalg import spsolve
 from skfem import (Basis, BilinearForm, ElementQuad1, ElementQuad2, ElementVector, FacetBasis,
                    LinearForm, MeshQuad1, MeshQuad2, asm, condense)
-from skfem.helpers import dot
-from skfem.models.elasticity import lame_parameters
+from skfem.helpers import div, dot
 
 from shellfriction.chart import FoundationChart
 from shellfriction.geometry import Ellipse
@@ -60,12 +70,18 @@ class CartesianSolution:
     load : ndarray
         The assembled load vector (surface tractions and body force) in the dofs of ``basis``
         (see :meth:`total_load`).
+    p : ndarray, shape (n2, n3), or None
+        ``mixed=True``: the pressure p = -λ div U (Pa) at the vertices (continuous Q1).
+    pbasis, pdofs : skfem.Basis and ndarray, or None
+        ``mixed=True``: the pressure basis and its degrees of freedom.
     """
 
-    def __init__(self, x2, x3, basis, u, order, load):
+    def __init__(self, x2, x3, basis, u, order, load, pbasis=None, pdofs=None):
         self.x2, self.x3 = x2, x3
         self.basis, self.u, self.order, self.load = basis, u, order, load
+        self.pbasis, self.pdofs = pbasis, pdofs
         n2, n3 = len(x2), len(x3)
+        self.p = None if pbasis is None else pdofs[pbasis.nodal_dofs[0]].reshape(n2, n3)
         self.U = u[basis.nodal_dofs].reshape(2, n2, n3)
         self.P = basis.mesh.p[:, :n2 * n3].reshape(2, n2, n3)
         self._comp = [u[idx] for idx in basis.split_indices()]   # scalar dof order
@@ -139,6 +155,24 @@ def plane_strain_form(lam, mu):
     return form
 
 
+def lame_parameters(E, nu):
+    """Plane-strain Lamé parameters (λ, μ) (Pa); λ = inf at ν = 1/2."""
+    mu = E / (2.0 * (1.0 + nu))
+    lam = np.inf if nu == 0.5 else E * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))
+    return lam, mu
+
+
+@BilinearForm
+def _divergence_form(u, q, w):
+    """-q div u: the pressure rows of the Taylor–Hood system."""
+    return -q * div(u)
+
+
+@BilinearForm
+def _pressure_mass(p, q, w):
+    return p * q
+
+
 def _structured_mesh(chart, n2, n3, order):
     """Parameter grid, vertex-index boundary facet sets, and the mapped physical mesh."""
     x2 = np.linspace(-0.5 * np.pi, 0.5 * np.pi, n2)
@@ -162,7 +196,8 @@ def _structured_mesh(chart, n2, n3, order):
 
 
 def solve_cartesian_foundation(a, b, L, E_bar, nu_bar, t_T, t_N, n2, n3, *, order=2,
-                               body_force=None, side_traction=None, facet_intorder=None):
+                               body_force=None, side_traction=None, facet_intorder=None,
+                               mixed=False):
     """Solve the clamped, surface-loaded plane-strain foundation in Cartesian components.
 
     Parameters
@@ -190,6 +225,9 @@ def solve_cartesian_foundation(a, b, L, E_bar, nu_bar, t_T, t_N, n2, n3, *, orde
         unit normal (2, ...) (n = +T at x² = +π/2, -T at x² = -π/2); default traction-free.
     facet_intorder : int, optional
         Quadrature order on the loaded facets (default 4·order + 4).
+    mixed : bool, optional
+        Taylor–Hood Q2–Q1 in place of the displacement method (needs ``order=2``; ν̄ ≤ 1/2, the
+        limit included); the solution carries the pressure ``p``.
 
     Returns
     -------
@@ -199,6 +237,10 @@ def solve_cartesian_foundation(a, b, L, E_bar, nu_bar, t_T, t_N, n2, n3, *, orde
         raise ValueError("order must be 1 or 2")
     if n2 < 2 or n3 < 2:
         raise ValueError("n2 and n3 must be at least 2")
+    if mixed and order != 2:
+        raise ValueError("the Taylor-Hood formulation (mixed=True) needs order=2")
+    if not (-1.0 < nu_bar < 0.5 or (mixed and nu_bar == 0.5)):
+        raise ValueError("nu_bar must lie in (-1, 1/2) (mixed=True: (-1, 1/2])")
     chart = FoundationChart(CrossSection(Ellipse(a, b)), L)
     chart.check()
     x2, x3, pmesh, mesh, facets = _structured_mesh(chart, n2, n3, order)
@@ -206,7 +248,7 @@ def solve_cartesian_foundation(a, b, L, E_bar, nu_bar, t_T, t_N, n2, n3, *, orde
     # 4×4 Gauss points for Q2 (3×3 already keeps the optimal rate on the curved elements)
     basis = Basis(mesh, ElementVector(selem), intorder=2 * order + 3)
     lam, mu = lame_parameters(E_bar, nu_bar)
-    K = asm(plane_strain_form(lam, mu), basis)
+    K = asm(plane_strain_form(0.0 if mixed else lam, mu), basis)
     F = np.zeros(basis.N)
     qf = facet_intorder if facet_intorder is not None else 4 * order + 4
 
@@ -232,7 +274,17 @@ def solve_cartesian_foundation(a, b, L, E_bar, nu_bar, t_T, t_N, n2, n3, *, orde
         F += asm(load, basis, g=_field(body_force(xb[0], xb[1]), xb[0].shape))
 
     D = basis.get_dofs(facets["inner"]).all()
-    A, rhs, u, I = condense(K, F, D=D)
-    u = u.copy()
-    u[I] = spsolve(A.tocsc(), rhs, permc_spec="MMD_AT_PLUS_A")  # SuperLU
-    return CartesianSolution(x2, x3, basis, u, order, F)
+    pbasis = None
+    Ftot = F
+    if mixed:
+        pbasis = Basis(mesh, ElementQuad1(), intorder=2 * order + 3)
+        B = asm(_divergence_form, basis, pbasis)
+        C = asm(_pressure_mass, pbasis) * (0.0 if np.isinf(lam) else 1.0 / lam)
+        K = sps.bmat([[K, B.T], [B, -C]], format="csr")
+        Ftot = np.concatenate([F, np.zeros(pbasis.N)])
+    A, rhs, x, I = condense(K, Ftot, D=D)
+    x = x.copy()
+    x[I] = spsolve(A.tocsc(), rhs, permc_spec="MMD_AT_PLUS_A")  # SuperLU
+    u = x[:basis.N]
+    pdofs = x[basis.N:] if mixed else None
+    return CartesianSolution(x2, x3, basis, u, order, F, pbasis, pdofs)

@@ -1,0 +1,445 @@
+"""The locking-free element (Q2-P1disc, ``ElasticBody(..., element="q2p1")``) verified uniformly in
+the Poisson ratio, the element option and the trust rule (:mod:`shellfriction.mixed`).
+
+Norms (stated once): displacement, the nodal max norm of the Cartesian error |U_h - U| (m),
+absolute so that the error constants of different ν are comparable (they are, not relative to
+a ν-dependent max |U|); pressure p = -λ ∇_k u^k, the L²(Ω) norm relative to ‖p‖ by the 3^d
+Gauss points of the macro-cells.
+"""
+
+import functools
+import warnings
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+import scipy.sparse.linalg as spl
+
+from helpers import observed_order
+from helpers import plane_chart as FoundationChart
+from helpers import plane_grid as Grid
+from mms_locking import cartesian_3d, lame_cylinder, uniform_loads
+from shellfriction.chart import FoundationChart as Chart
+from shellfriction.elasticity import ElasticBody, lame
+from shellfriction.errors import ParameterError
+from shellfriction.geometry import Circle, Ellipse
+from shellfriction.mesh import StructuredGrid
+from shellfriction.mixed import (LockingWarning, Q1_REFUSED_NU, Q1_TRUSTED_NU,
+                                 Q2P1_MIN_ONE_MINUS_2NU, check_grid, trust)
+from shellfriction.solvers.linear import factorize, grid_structure
+from shellfriction.surfaces import Extruded
+
+A, B_, L = 2.0, 2.5, 1.0
+E_MOD = 1000.0
+NUS = (0.3, 0.49, 0.4999)
+LEVELS = (9, 17, 33)                       # N3; N2 = 2 N3 - 1
+
+
+def body(nu, n, element="q2p1", profile=None, lam_mu=None):
+    lam, mu = lam_mu if lam_mu is not None else lame(E_MOD, nu)
+    chart = FoundationChart(profile or Ellipse(A, B_), L)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LockingWarning)
+        return ElasticBody(chart, Grid(2 * n - 1, n, -L, 0.0), lam, mu, element=element)
+
+
+def clamped_bottom(g):
+    bot = g.layer(0)
+    return np.setdiff1d(np.arange(2 * g.n_nodes), np.concatenate([bot, bot + g.n_nodes]))
+
+
+def spd_solve(K, F, free, shape, fixed_values=None):
+    """Solve K U = F on ``free`` by the package's sparse Cholesky (the models' solver)."""
+    U = np.zeros(K.shape[0]) if fixed_values is None else fixed_values.copy()
+    fixed = np.setdiff1d(np.arange(K.shape[0]), free)
+    rhs = F[free] - K[free][:, fixed] @ U[fixed]
+    Fa = factorize(K[free][:, free].tocsr(), "multifrontal",
+                   structure=grid_structure(shape, len(shape), free))
+    U[free] = Fa.solve(rhs)
+    return U
+
+
+def mms_loads(B, ld, mu, kap):
+    def at(fn):
+        return lambda X2, X3: fn(X2, X3, mu, kap)
+    return (B.body_load(at(ld["f"])) + B.face_load("top", at(ld["top"]))
+            + B.face_load("x2+", at(ld["right"])) + B.face_load("x2-", at(ld["left"])))
+
+
+def pressure_error(B, U, p_exact):
+    Y, w = B.mixed.quadrature()
+    pe = p_exact(*Y)
+    return float(np.sqrt(np.sum(w * (pe - B.mixed.pressure_at_quadrature(U)) ** 2)
+                         / np.sum(w * pe**2)))
+
+
+# ============================================================== element option, algebra
+def test_default_element_is_q1_and_unchanged():
+    lam, mu = lame(E_MOD, 0.3)
+    chart = FoundationChart(Ellipse(A, B_), L)
+    g = Grid(9, 5, -L, 0.0)
+    B0, B1 = ElasticBody(chart, g, lam, mu), ElasticBody(chart, g, lam, mu, element="q1")
+    assert B0.element == "q1" and B0.mixed is None
+    assert (B0.K != B1.K).nnz == 0
+    assert np.array_equal(B0.face_weights("top"), g.face("top").grid.weights().ravel())
+    with pytest.raises(ParameterError, match="'element' = 'q1'"):
+        B0.pressure(np.zeros(B0.n_dofs))
+    with pytest.raises(ParameterError, match="'element' = 'q3'.*q1, q2p1"):
+        ElasticBody(chart, g, lam, mu, element="q3")
+
+
+def test_q2p1_refuses_even_node_counts_naming_the_key():
+    lam, mu = lame(E_MOD, 0.3)
+    chart = FoundationChart(Ellipse(A, B_), L)
+    with pytest.raises(ParameterError, match=r"'N2' = 16 .*odd.*N2 = 15 or 17.*element = 'q1'"):
+        ElasticBody(chart, Grid(16, 9, -L, 0.0), lam, mu, element="q2p1")
+    with pytest.raises(ParameterError, match=r"'N3' = 8 .*N3 = 7 or 9"):
+        ElasticBody(chart, Grid(17, 8, -L, 0.0), lam, mu, element="q2p1")
+    with pytest.raises(ParameterError, match=r"'N3_body' = 2 .*N3_body = 3 or 5"):
+        check_grid("q2p1", {"N2": 201, "N3": 41, "N3_body": 2})
+    check_grid("q2p1", {"N2": 201, "N3": 41, "N3_body": 9})
+    check_grid("q1", {"N2": 200, "N3": 40})
+
+
+def test_q2p1_stiffness_symmetric_definite_and_equal_to_its_mixed_blocks():
+    B = body(0.4999, 5, profile=Ellipse(A, B_))
+    K = B.K.toarray()
+    assert np.abs(K - K.T).max() <= 1e-14 * np.abs(K).max()
+    fr = clamped_bottom(B.grid)
+    assert np.linalg.eigvalsh(K[np.ix_(fr, fr)]).min() > 0
+    ev = np.linalg.eigvalsh(K)                        # unclamped: semidefinite (the rigid
+    assert ev.min() > -1e-12 * ev.max()               # motions are not exactly discrete ones)
+    bl = B.mixed.blocks()
+    Minv = spl.inv(bl["M"].tocsc())
+    K2 = (bl["A"] + B.lam * bl["B"].T @ Minv @ bl["B"]).toarray()
+    assert np.abs(K - K2).max() <= 1e-10 * np.abs(K).max()
+    # the pressure recovery is -λ M⁻¹ B U
+    U = np.random.default_rng(2).standard_normal(B.n_dofs)
+    p = B.pressure(U).ravel()
+    assert np.allclose(p, -B.lam * (Minv @ (bl["B"] @ U)), rtol=1e-10, atol=0)
+
+
+def test_q2p1_rigid_motions_cost_no_energy_in_the_limit():
+    """Interpolated rigid motions: Q2 strain error O(h²), energy O(h⁴) (measured order 4.0),
+    at ν = 0.4999 as well: the projected volumetric term does not pollute them."""
+    hs, en = [], []
+    for n in (5, 9, 17):
+        B = body(0.4999, n, profile=Ellipse(A, B_))
+        G = B._nodal_geometry
+        contra = np.einsum("kl...,cl...->ck...", G.ginv, G.base)
+        e = 0.0
+        for Uc in (np.array([1.0, 0.0])[:, None, None] + 0 * G.X,
+                   np.array([0.0, 1.0])[:, None, None] + 0 * G.X, np.array([-G.X[1], G.X[0]])):
+            e += B.energy(np.einsum("ck...,c...->k...", contra, Uc).ravel())
+        hs.append(B.grid.dx3)
+        en.append(e)
+    assert observed_order(hs, en) >= 3.8, en
+
+
+# ============================================================== uniform manufactured solution
+@pytest.fixture(scope="module")
+def uniform_study():
+    ld = uniform_loads(A, B_, L)
+    out = {}
+    for element in ("q2p1", "q1"):
+        for nu in NUS:
+            lam, mu = lame(E_MOD, nu)
+            kap = 1.0 / lam
+            hs, eu, ep = [], [], []
+            for n in LEVELS:
+                B = body(nu, n, element)
+                g = B.grid
+                U = spd_solve(B.K, mms_loads(B, ld, mu, kap), clamped_bottom(g), g.shape)
+                X2, X3 = g.mesh()
+                eu.append(float(np.hypot(*(B.cartesian(U) - ld["U"](X2, X3, kap))).max()))
+                if element == "q2p1":
+                    ep.append(pressure_error(B, U, lambda y2, y3: ld["p"](y2, y3, kap)))
+                hs.append(g.dx3)
+            out[element, nu] = dict(h=np.array(hs), u=np.array(eu), p=np.array(ep))
+    return out
+
+
+@pytest.mark.parametrize("nu", NUS)
+def test_q2p1_manufactured_solution_converges_at_every_nu(uniform_study, nu):
+    """Grids 17×9, 33×17, 65×33. Measured (nodal max |ΔU|, m; relative L² pressure error):
+    ν = 0.3: 7.5e-6, 1.2e-6, 1.7e-7 (order 2.7); p 8.2e-3, 2.1e-3, 5.2e-4 (order 2.0);
+    ν = 0.49 and 0.4999: the same to 2 % (|U| ≈ 1e-3 m)."""
+    s = uniform_study["q2p1", nu]
+    print(f"\nnu={nu}: |dU| {s['u']}, order {observed_order(s['h'], s['u']):.2f}; "
+          f"p {s['p']}, order {observed_order(s['h'], s['p']):.2f}")
+    assert observed_order(s["h"], s["u"]) >= 1.8, s
+    assert observed_order(s["h"], s["p"]) >= 1.8, s
+    assert np.all(np.diff(s["u"]) < 0) and np.all(np.diff(s["p"]) < 0)
+    assert s["p"][-1] < 1e-3
+
+
+def test_q2p1_error_constant_does_not_grow_as_nu_tends_to_one_half(uniform_study):
+    """On every grid the error at ν = 0.4999 is within a factor 1.5 of that at 0.3 (measured
+    1.00 - 1.02 for U, 1.00 - 1.01 for p), while Q1's grows by more than 10 (measured 32, 75,
+    150 on the three grids): the test discriminates locking."""
+    q, q0 = uniform_study["q2p1", 0.4999], uniform_study["q2p1", 0.3]
+    ratio_u, ratio_p = q["u"] / q0["u"], q["p"] / q0["p"]
+    r1 = uniform_study["q1", 0.4999]["u"] / uniform_study["q1", 0.3]["u"]
+    print(f"\nq2p1 ratios U {ratio_u}, p {ratio_p}; q1 ratios U {r1}")
+    assert np.all(ratio_u < 1.5) and np.all(ratio_p < 1.5)
+    assert np.all(r1 > 10.0)
+    # and q2p1 beats q1 at nu = 0.3 already, on every grid
+    assert np.all(q0["u"] < uniform_study["q1", 0.3]["u"])
+
+
+def test_incompressible_limit_by_the_saddle_point_blocks():
+    """ν = 1/2 (κ = 0): the mixed system A U - Bᵀ P = F, B U = 0 with the divergence-free U₀;
+    u and p converge at the same orders, and the condensed SPD matrix at ν = 0.4999999 gives
+    the limit's solution to within the discretisation error (the difference is O(1 - 2ν))."""
+    ld = uniform_loads(A, B_, L)
+    mu = E_MOD / 3.0
+    hs, eu, ep, gap = [], [], [], []
+    for n in LEVELS:
+        B = body(0.5, n, lam_mu=(1.0, mu))            # λ is irrelevant for A, B, M
+        g = B.grid
+        fr = clamped_bottom(g)
+        F = mms_loads(B, ld, mu, 0.0)
+        bl = B.mixed.blocks()
+        Af, Bf = bl["A"][fr][:, fr], bl["B"][:, fr]
+        S = sp.bmat([[Af, -Bf.T], [Bf, None]], format="csc")
+        x = spl.splu(S).solve(np.concatenate([F[fr], np.zeros(Bf.shape[0])]))
+        U = np.zeros(B.n_dofs)
+        U[fr] = x[:fr.size]
+        X2, X3 = g.mesh()
+        eu.append(float(np.hypot(*(B.cartesian(U) - ld["U"](X2, X3, 0.0))).max()))
+        P = x[fr.size:].reshape(-1, 3)
+        Y, w = B.mixed.quadrature()
+        pe = ld["p"](Y[0], Y[1], 0.0)
+        ep.append(float(np.sqrt(np.sum(w * (pe - B.mixed.pressure_at_quadrature(coef=P)) ** 2)
+                                / np.sum(w * pe**2))))
+        hs.append(g.dx3)
+        nu = 0.4999999
+        lam = 2 * mu * nu / (1 - 2 * nu)
+        Bc = body(nu, n, lam_mu=(lam, mu))
+        Uc = spd_solve(Bc.K, mms_loads(Bc, ld, mu, 1.0 / lam), fr, g.shape)
+        gap.append(float(np.hypot(*(Bc.cartesian(Uc) - B.cartesian(U))).max()))
+    print(f"\nlimit: |dU| {eu}, p {ep}, condensed-vs-limit {gap}")
+    assert observed_order(hs, eu) >= 1.8 and observed_order(hs, ep) >= 1.8
+    assert np.all(np.array(gap) < 0.1 * np.array(eu))
+
+
+# ============================================================== Lamé's thick-walled cylinder
+def lame_solve(nu, n, element, p_i=2.0, p_o=1.0, R=2.0):
+    """The half annulus R - L < r < R of the package's circle chart (x² the polar angle from the
+    z axis, x³ = r - R): pressure p_i inside (x³ = -L), p_o outside (x³ = 0), the symmetry
+    faces x² = ±π/2 with u² = 0 (no shear), and u² = 0 at the bottom node of x² = 0 (the
+    horizontal translation; exact there by symmetry)."""
+    B = body(nu, n, element, profile=Circle(R))
+    g = B.grid
+    nn = g.n_nodes
+    chart = B.chart
+
+    def radial(p, sign):
+        def t(x2, x3):
+            return sign * p * chart.frame(np.asarray(x2).ravel())[1].reshape((2,) + np.shape(x2))
+        return t
+    F = B.face_load("top", radial(p_o, -1.0)) + B.face_load("bottom", radial(p_i, 1.0))
+    fixed = np.concatenate([g.face("x2-").nodes, g.face("x2+").nodes, [g.node(n - 1, 0)]])
+    free = np.setdiff1d(np.arange(2 * nn), fixed)
+    U = spd_solve(B.K, F, free, g.shape)
+    u_r, p = lame_cylinder(R - L, R, p_i, p_o, B.lam, B.mu)
+    X2, X3 = g.mesh()
+    u = B.fields(U)
+    err = max(float(np.abs(u[0]).max() * R), float(np.abs(u[1] - u_r(R + X3)).max()))
+    out = dict(h=g.dx3, u=err, scale=float(np.abs(u_r(R + X3)).max()))
+    if element == "q2p1":
+        out["p"] = pressure_error(B, U, lambda y2, y3: p + 0 * y2)
+    return out
+
+
+def test_lame_cylinder_second_order_uniform_in_nu():
+    """u_r = A r + B/r on the package's circle chart (R = 2, L = 1, p_i = 2, p_o = 1 Pa): the
+    q2p1 nodal error (u³ against u_r, and R·|u²| which must vanish) converges at order ≥ 1.8 at
+    ν = 0.3 and 0.4999 with the same constant (measured 6.8e-8, 4.5e-9, 2.9e-10 m at 0.3, order
+    3.95; ratio 0.4999/0.3 = 1.15), and so does the (constant) pressure -2λA (relative L²
+    1.7e-4 → 2.9e-6, order 2.95); q1 locks (its error ratio 0.4999/0.3 is 1300)."""
+    res = {(el, nu): [lame_solve(nu, n, el) for n in LEVELS]
+           for el in ("q2p1", "q1") for nu in (0.3, 0.4999)}
+    for nu in (0.3, 0.4999):
+        r = res["q2p1", nu]
+        hs, eu, ep = ([x[k] for x in r] for k in ("h", "u", "p"))
+        print(f"\nLame nu={nu}: |du| {eu} (order {observed_order(hs, eu):.2f}, "
+              f"|u_r| {r[-1]['scale']:.3e}), p {ep} (order {observed_order(hs, ep):.2f})")
+        assert observed_order(hs, eu) >= 1.8 and observed_order(hs, ep) >= 1.8
+        assert eu[-1] < 1e-4 * r[-1]["scale"] and ep[-1] < 1e-4
+    ratio = res["q2p1", 0.4999][-1]["u"] / res["q2p1", 0.3][-1]["u"]
+    ratio1 = res["q1", 0.4999][-1]["u"] / res["q1", 0.3][-1]["u"]
+    print(f"error ratios 0.4999/0.3: q2p1 {ratio:.3f}, q1 {ratio1:.1f}")
+    assert ratio < 1.5 and ratio1 > 30
+
+
+# ============================================================== three dimensions
+def solid(nu, shape, length=2.0, element="q2p1", profile=None):
+    surf = Extruded(profile or Ellipse(A, B_), length)
+    g = StructuredGrid(shape, (-0.5 * length, -0.5 * np.pi, -L), (0.5 * length, 0.5 * np.pi, 0.0),
+                       ("x1", "x2", "x3"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LockingWarning)
+        return ElasticBody(Chart(surf, L), g, *lame(E_MOD, nu), element=element)
+
+
+def test_3d_plane_strain_reduction_is_exact_for_q2p1():
+    """On the extruded ellipse a field with u¹ = 0 and (u², u³) independent of x¹ has the 3D
+    energy ℓ × the plane energy (the P1 pressure's ξ₁ mode decouples), and the 3D residual is
+    the plane one times Simpson's weights in x¹."""
+    N1, N2, N3, ell = 5, 13, 5, 3.0
+    P = ElasticBody(FoundationChart(Ellipse(A, B_), L), Grid(N2, N3, -L, 0.0),
+                    *lame(E_MOD, 0.4999), element="q2p1")
+    Bd = solid(0.4999, (N1, N2, N3), ell)
+    w = np.random.default_rng(1).random(P.n_dofs).reshape(2, N2, N3)
+    u = np.zeros((3, N1, N2, N3))
+    u[1:] = w[:, None]
+    assert Bd.energy(u.ravel()) == pytest.approx(ell * P.energy(w.ravel()), rel=1e-11)
+    r = (Bd.K @ u.ravel()).reshape(3, N1, N2, N3)
+    assert np.abs(r[0, 1:-1]).max() <= 1e-11 * np.abs(r).max()
+    rp = (P.K @ w.ravel()).reshape(2, N2, N3)
+    h1 = ell / (N1 - 1)
+    simpson = h1 * np.array([1, 4, 2, 4, 1]) / 3.0
+    assert np.allclose(r[1:], simpson[None, :, None, None] * rp[:, None], rtol=1e-11,
+                       atol=1e-11 * np.abs(rp).max())
+
+
+def test_3d_manufactured_solution_nearly_incompressible():
+    """3D, ν = 0.4999: a divergence-free Cartesian field plus κW on the extruded ellipse
+    (Dirichlet data on the bottom, ends and sides, the exact traction on the top), grids
+    5×9×5, 9×17×9, 13×25×13: q2p1 converges in U (measured 7.1e-5, 1.8e-5, 6.8e-6 m, order
+    2.1, pre-asymptotic: 2.4 from 9×17×9 to 17×33×17) and in p (order 2.0); Q1 locks (1.9e-4,
+    1.5e-4, 1.3e-4 m: order 0.4, 19 times the q2p1 error on the finest grid)."""
+    m = cartesian_3d()
+    a, b = A, B_
+
+    def Xmap(x1, x2, x3):
+        phi = np.sqrt(a**2 * np.cos(x2) ** 2 + b**2 * np.sin(x2) ** 2)
+        return np.array([x1 + 0 * x2, (a + x3 * b / phi) * np.sin(x2),
+                         (b + x3 * a / phi) * np.cos(x2)])
+
+    def normal(x2):
+        phi = np.sqrt(a**2 * np.cos(x2) ** 2 + b**2 * np.sin(x2) ** 2)
+        return np.array([0 * x2, b * np.sin(x2) / phi, a * np.cos(x2) / phi])
+
+    out = {}
+    for element in ("q2p1", "q1"):
+        hs, eu, ep = [], [], []
+        for n in (5, 9, 13):
+            Bd = solid(0.4999, (n, 2 * n - 1, n), element=element)
+            mu, kap = Bd.mu, 1.0 / Bd.lam
+            g = Bd.grid
+            F = Bd.body_load(lambda x1, x2, x3: m["f"](*Xmap(x1, x2, x3), mu, kap))
+            F += Bd.face_load("top", lambda x1, x2, x3: np.einsum(
+                "ij...,j...->i...", m["sigma"](*Xmap(x1, x2, x3), mu, kap), normal(x2)))
+            Gn = Bd._nodal_geometry
+            assert np.allclose(Gn.X, Xmap(*g.mesh()), atol=1e-13)
+            Ue = m["U"](*Gn.X, kap)
+            contra = np.einsum("kl...,cl...->ck...", Gn.ginv, Gn.base)
+            ue = np.einsum("ck...,c...->k...", contra, Ue).ravel()
+            nodes = np.unique(np.concatenate([g.face(f).nodes for f in
+                                              ("bottom", "x1-", "x1+", "x2-", "x2+")]))
+            fixed = np.concatenate([nodes + c * g.n_nodes for c in range(3)])
+            free = np.setdiff1d(np.arange(Bd.n_dofs), fixed)
+            U0 = np.zeros(Bd.n_dofs)
+            U0[fixed] = ue[fixed]
+            U = spd_solve(Bd.K, F, free, g.shape, U0)
+            eu.append(float(np.sqrt(np.sum((Bd.cartesian(U) - Ue) ** 2, axis=0)).max()))
+            if element == "q2p1":
+                ep.append(pressure_error(Bd, U, lambda y1, y2, y3: m["p"](*Xmap(y1, y2, y3),
+                                                                          kap)))
+            hs.append(g.spacing[2])
+        out[element] = (hs, eu, ep)
+    hs, eu, ep = out["q2p1"]
+    print(f"\n3D q2p1: |dU| {eu} order {observed_order(hs, eu):.2f}; p {ep} order "
+          f"{observed_order(hs, ep):.2f}; q1 |dU| {out['q1'][1]}")
+    assert observed_order(hs, eu) >= 1.8 and observed_order(hs, ep) >= 1.8
+    assert observed_order(hs, out["q1"][1]) < 1.0 and out["q1"][1][-1] > 10 * eu[-1]
+
+
+# ============================================================== loads and tractions
+def test_q2p1_reaction_traction_on_the_contact_face_converges():
+    """The consistent reaction traction (nodal reaction / Simpson area weights) on x³ = 0 of the
+    uniform manufactured solution at ν = 0.4999 converges to σ·N at order ≥ 1.8 (interior face
+    nodes; measured 6.7e-3, 1.7e-3, 4.3e-4 relative); divided by the trapezoid weights instead
+    it alternates (× 4/3 at odd, × 2/3 at even nodes) and does not converge."""
+    ld = uniform_loads(A, B_, L)
+    hs, en, es = [], [], []
+    for n in LEVELS:
+        B = body(0.4999, n)
+        mu, kap = B.mu, 1.0 / B.lam
+        g = B.grid
+        U = spd_solve(B.K, mms_loads(B, ld, mu, kap), clamped_bottom(g), g.shape)
+        x2 = g.x2
+        tex = ld["top"](x2, 0 * x2, mu, kap)
+        T, N = B.chart.frame(x2)
+        F_other = (B.body_load(lambda X2, X3: ld["f"](X2, X3, mu, kap))
+                   + B.face_load("x2+", lambda X2, X3: ld["right"](X2, X3, mu, kap))
+                   + B.face_load("x2-", lambda X2, X3: ld["left"](X2, X3, mu, kap)))
+        rt = B.reaction_traction(U, F_other)
+        sl = slice(1, -1)
+        scale = np.abs(tex).max()
+        en.append(np.abs(rt["normal"] - np.sum(tex * N, 0))[sl].max() / scale)
+        trap = rt["normal"] * B.face_weights("top") / g.face("top").grid.weights().ravel()
+        assert np.abs(trap - np.sum(tex * N, 0))[sl].max() > 0.1 * scale
+        es.append(np.abs(rt["tangential"] - np.sum(tex * T, 0))[sl].max() / scale)
+        hs.append(g.dx3)
+    print(f"\nreaction traction errors: normal {en}, tangential {es}")
+    assert observed_order(hs, en) >= 1.8 and observed_order(hs, es) >= 1.8
+    assert en[-1] < 1e-2 and es[-1] < 1e-2
+
+
+# ============================================================== the trust rule
+def test_trust_rule_names_the_parameter_and_the_element_to_choose():
+    assert trust(0.3, "q1").ok and trust(Q1_TRUSTED_NU, "q1").ok
+    w = trust(0.47, "q1", "nu_bar")
+    assert w.level == "warn" and "nu_bar = 0.47" in w.message and "q2p1" in w.message
+    r = trust(0.499, "q1", "nu")
+    assert r.level == "refuse" and "nu = 0.499" in r.message and "q2p1" in r.message
+    assert trust(np.nextafter(Q1_REFUSED_NU, 1.0), "q1").level == "refuse"
+    for nu in (0.3, 0.4999, 0.4999999):
+        assert trust(nu, "q2p1").ok
+    bad = trust(0.5 - 1e-9, "q2p1")
+    assert bad.level == "refuse" and "nu_bar" in bad.message
+    assert trust(0.5 - 0.6 * Q2P1_MIN_ONE_MINUS_2NU, "q2p1").ok
+    with pytest.raises(ParameterError, match="element"):
+        trust(0.3, "p2")
+
+
+def test_elastic_body_warns_where_q1_locks_and_not_for_q2p1():
+    chart = FoundationChart(Ellipse(A, B_), L)
+    g = Grid(9, 5, -L, 0.0)
+    with pytest.warns(LockingWarning, match="nu = 0.499.*q2p1"):
+        ElasticBody(chart, g, *lame(E_MOD, 0.499))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ElasticBody(chart, g, *lame(E_MOD, 0.4999999), element="q2p1")
+        ElasticBody(chart, g, *lame(E_MOD, 0.3))
+
+
+# ============================================================== the paper's case (slow)
+@pytest.mark.slow
+def test_paper_case_max_u2_against_the_converged_value(monkeypatch):
+    """Model A, Case defaults: max |u²| on the contact row with q2p1 on 129 × 33 is within
+    0.5 % of the converged value (Richardson on 257 × 65 and 513 × 129 of q2p1) at ν̄ = 0.49,
+    0.499, 0.4999; Q1 on the same grid is farther off (measured 1.2 %, 5.4 %, 24 %)."""
+    from shellfriction import shell_model
+    from shellfriction.config import Case
+
+    def u2max(nu, N2, N3, element):
+        monkeypatch.setattr(shell_model, "ElasticBody",
+                            functools.partial(ElasticBody, element=element))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", LockingWarning)
+            r = shell_model.solve(Case(nu_bar=nu, N2=N2, N3=N3))
+        return float(np.abs(r.contact["u2"]).max())
+
+    for nu in (0.49, 0.499, 0.4999):
+        fine = [u2max(nu, *g, "q2p1") for g in ((257, 65), (513, 129))]
+        ref = fine[1] + (fine[1] - fine[0])          # first-order extrapolation: conservative
+        q2 = u2max(nu, 129, 33, "q2p1")
+        q1 = u2max(nu, 129, 33, "q1")
+        print(f"\nnu_bar={nu}: ref {ref:.6e}, q2p1 {q2:.6e} ({100 * (q2 / ref - 1):+.3f} %), "
+              f"q1 {q1:.6e} ({100 * (q1 / ref - 1):+.2f} %)")
+        assert abs(q2 / ref - 1) < 5e-3
+        assert abs(q1 / ref - 1) > abs(q2 / ref - 1)
