@@ -112,6 +112,11 @@ def assert_results_equal(r, res):
     assert r.parameters == json_params(res)
     for name in ("x2", "x3", "u", "X", "U_cart"):
         assert_same_arrays(getattr(r, name), getattr(res, name))
+    if res.x1 is None:
+        assert r.x1 is None and r.dim == 2
+    else:
+        assert_same_arrays(r.x1, res.x1)
+        assert r.dim == 3
     if res.u_bonded is None:
         assert r.u_bonded is None
     else:
