@@ -1,21 +1,25 @@
 """Files of a :class:`~shellfriction.results.Result`: one result set, written all or nothing.
 
 :func:`write_result` writes into a directory (created if needed), for a stem (default the
-model name, ``shell`` or ``two-body``):
+model name, ``shell`` or ``two-body``), the same names for plane and 3D results:
 
 ==========================  ============================================================
 ``<stem>.nc``               netCDF-4, CF-1.10 (:mod:`shellfriction.netcdf_io`): every field
                             and contact array with units and long_name, the parameters with
-                            units, the solver record and the provenance
+                            units, the solver record and the provenance; dimensions (x2, x3)
+                            in the plane, (x1, x2, x3) in 3D
 ``<stem>.vts``              the foundation as a VTK StructuredGrid for ParaView
 ``<stem>_body.vts``         Model B: the overlying body
-``<stem>_contact.vtp``      the contact curve as a VTK PolyData polyline with every contact
-                            array (state, displacements, tractions, multipliers, pressure)
+``<stem>_contact.vtp``      the contact face as VTK PolyData with every contact array
+                            (state, displacements, tractions, multipliers, gap, area): a
+                            polyline along the contact curve in the plane, quads on the
+                            contact surface in 3D
 ``<stem>.json``             ``result.summary()`` plus ``"provenance"``
 ==========================  ============================================================
 
 and with ``vtu=True`` the meshio-readable twins ``<stem>.vtu`` (``<stem>_body.vtu``) and
-``<stem>_contact.vtu`` (:mod:`shellfriction.vtk_io`). ``also=`` adds files of the caller's (e.g.
+``<stem>_contact.vtu`` (:mod:`shellfriction.vtk_io`; quads / lines in the plane, hexahedra /
+quads in 3D). ``also=`` adds files of the caller's (e.g.
 the plots) to the same set. :func:`write_result_set` writes several results and JSON files as
 one set (``compare``: both models and ``compare.json``).
 
