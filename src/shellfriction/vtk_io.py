@@ -269,10 +269,10 @@ def write_vts(result: Result, path, *, binary: bool = True) -> list[Path]:
     """Write the foundation as a VTK XML StructuredGrid (``.vts``) in physical space,
     atomically; for Model B also the overlying body as ``<stem>_body.vts``.
 
-    Plane: points (y, z, 0) in m, x² varying fastest (extent ``0 N2-1 0 N3-1 0 0``), point data
+    Plane: points (y, z, 0) in m, x2 varying fastest (extent ``0 N2-1 0 N3-1 0 0``), point data
     (Float64) u2 (rad), u3 (m), x2 (rad), x3 (m), bonded_u2 / bonded_u3 if ``u_bonded`` (body:
     v2, v3, x2, x3) and the vector ``displacement`` = (U_y, U_z, 0) in m for ParaView's *Warp
-    By Vector*. 3D: points (x, y, z), x¹ fastest, then x², then x³ (extent
+    By Vector*. 3D: points (x, y, z), x1 fastest, then x2, then x3 (extent
     ``0 N1-1 0 N2-1 0 N3-1``), point data u1 (m), u2, u3, x1 (m), x2, x3, bonded_u1..3 and
     ``displacement`` = (U_x, U_y, U_z). meshio cannot read StructuredGrid files: use
     :func:`write_vtu` for meshio. Returns the written paths, foundation first.
