@@ -60,7 +60,7 @@ GROUP_OF_MODULE = {
     "cf_metadata": "io",
     "sweep": "apps", "plot": "apps", "paper": "apps",
     "dirlock": "apps", "workers": "apps", "sweep_plan": "apps", "interrupts": "apps",
-    "contactplot": "apps", "plot3d": "apps",
+    "contactplot": "apps", "plot3d": "apps", "deformedplot": "apps", "sweepplot": "apps",
     "api": "api",
     "cli": "cli", "cliparse": "cli",
 }

@@ -16,7 +16,8 @@ pytest.importorskip("matplotlib")
 from matplotlib.collections import LineCollection, QuadMesh  # noqa: E402
 from matplotlib.colors import to_rgba  # noqa: E402
 
-from shellfriction import Case, plot, plot3d, shell_model  # noqa: E402
+from shellfriction import (Case, deformedplot, plot, plot3d, shell_model,  # noqa: E402
+                           two_body)
 from shellfriction.errors import ParameterError  # noqa: E402
 from test_plot import (all_texts, check_inside_frame, check_no_code_names, check_pair,  # noqa: E402
                        drawn, legend_labels, plain)
@@ -34,6 +35,14 @@ def limb():
     r = shell_model.solve(Case(**LIMB))
     st = r.contact["state"]
     assert r.dim == 3 and np.any(st == 0) and np.any(st == 1) and not np.any(st == 2)
+    return r
+
+
+@pytest.fixture(scope="module")
+def limb_b():
+    """Model B on the same limb: the ends slip."""
+    r = two_body.solve(Case(**LIMB, N3_body=3))
+    assert r.dim == 3 and r.body is not None and set(np.unique(r.contact["state"])) == {0, 1}
     return r
 
 
@@ -87,7 +96,8 @@ def test_plot_result_3d_writes_three_figures(limb, tmp_path):
     paths = plot.plot_result(limb, tmp_path / "figs")
     assert [p.name for p in paths] == [f"shell_{k}.{e}" for k in ("fields", "contact", "deformed")
                                        for e in ("png", "pdf")]
-    sizes = (plot3d.FIGSIZE_FIELDS_3D, plot3d.FIGSIZE_CONTACT_3D, plot3d.FIGSIZE_DEFORMED)
+    sizes = (plot3d.FIGSIZE_FIELDS_3D, plot3d.FIGSIZE_CONTACT_3D,
+             deformedplot.FIGSIZE_DEFORMED)
     for k, size in enumerate(sizes):
         check_pair(paths[2 * k:2 * k + 2], size)
     import sys
@@ -202,24 +212,48 @@ def test_round_off_fields_are_drawn_as_zero(limb, apex):
             a.get_xlabel() for a in fig.axes])
 
 
-def test_model_b_state_names(limb):
-    b = copy.deepcopy(limb)
-    b.model = "two-body"                  # the 3D map names Model B's states stick / slip
-    assert plot3d.state_labels(b) == ("stick", "slip")
-    fig = plot3d.contact_figure(b)
+def test_model_b_figures(limb_b, limb, tmp_path):
+    """Model B's states are stick / slip on the map and on the deformed surface; its body's
+    v1, v2, v3 share the cross-sections' colour scales."""
+    assert plot3d.state_labels(limb_b) == ("stick", "slip")
+    assert plot3d.state_labels(limb) == THREE
+    fig = plot.contact_figure(limb_b)
     _, mesh = state_panel(fig)
     drawn(fig)
     names = [t.get_text() for t in colourbar_of(fig, mesh).get_yticklabels()]
     assert names == ["stick", "slip"]
+    assert legend_labels(fig) == ["boundary of the slip zones"]
     texts = " ".join(all_texts(fig) + names)
     assert "bonded" not in texts and "limiting" not in texts
-    assert plot3d.state_labels(limb) == THREE
+    check_inside_frame(fig)
+    fig = plot.deformed_figure(limb_b)
+    assert legend_labels(fig) == ["stick", "slip", "undeformed outline"]
+    fig = plot.fields_figure(limb_b)
+    titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
+    assert titles == ["axial $u^1$, $v^1$", "tangential $u^2$, $v^2$", "normal $u^3$, $v^3$"]
+    for ax in fig.axes[:9:4]:                  # the body drawn over the sections (diagonal)
+        meshes = [c for c in ax.collections if isinstance(c, QuadMesh)]
+        assert len(meshes) == 2
+        ss = ax.get_subplotspec()
+        i = (0, limb_b.N1 // 2, limb_b.N1 - 1)[ss.rowspan.start]
+        k = ss.colspan.start
+        body = np.asarray(meshes[1].get_array()).reshape(limb_b.body["v"][k, i].shape)
+        assert np.allclose(body, limb_b.body["v"][k, i])
+        assert meshes[0].norm.vmin == meshes[1].norm.vmin
+    check_inside_frame(fig)
+    assert "overlying body's v¹, v², v³" in plot.fields_caption(limb_b)
+    cap = plot.contact_caption(limb_b)
+    assert "stick light blue, slip red" in cap and "bonded" not in cap
+    assert "ε = 1e-10 m" in cap
+    paths = plot.plot_result(limb_b, tmp_path)
+    assert [p.name for p in paths][::2] == ["two-body_fields.png", "two-body_contact.png",
+                                            "two-body_deformed.png"]
 
 
 # ---------------------------------------------------------------------------- deformed
 def test_deformed_scale_rule(limb, apex):
     for res in (limb, apex):
-        s = plot3d.deformed_scale(res)
+        s = deformedplot.deformed_scale(res)
         P, U = res.X[:, :, :, -1], res.U_cart[:, :, :, -1]
         umax = np.sqrt(np.sum(U * U, axis=0)).max()
         size = np.max(np.ptp(P.reshape(3, -1), axis=1))
@@ -227,12 +261,12 @@ def test_deformed_scale_rule(limb, apex):
         m = round(s / 10 ** k, 9)
         assert m in (1, 2, 5)
         bigger = {1: 2, 2: 5, 5: 10}[m] * 10 ** k
-        assert s * umax <= plot3d.DEFORMED_FRACTION * size < bigger * umax
+        assert s * umax <= deformedplot.DEFORMED_FRACTION * size < bigger * umax
 
 
 def test_deformed_figure(limb, apex):
     fig = plot.deformed_figure(limb)
-    s = plot3d.deformed_scale(limb)
+    s = deformedplot.deformed_scale(limb)
     assert f"magnified {s:g} times" in fig._suptitle.get_text()
     axes3d = [ax for ax in fig.axes if ax.name == "3d"]
     assert len(axes3d) == 2
@@ -262,7 +296,7 @@ def test_deformed_figure(limb, apex):
     fig = plot.deformed_figure(limb, scale=2e6)
     assert r"magnified $2 \times 10^{6}$ times" in fig._suptitle.get_text()
     cap = plot.deformed_caption(limb)
-    assert f"magnified s = {s:g} times" in cap and "outline of the undeformed surface" in cap
+    assert f"magnified k = {s:g} times" in cap and "outline of the undeformed surface" in cap
     for bad in (0, -1.0, math.nan, "big"):
         with pytest.raises(ParameterError, match="scale"):
             plot.deformed_figure(limb, scale=bad)
@@ -291,7 +325,7 @@ def test_fields_figure_cross_sections(limb):
     check_inside_frame(fig)
     check_no_code_names(fig)
     cap = plot.fields_caption(limb)
-    assert "x¹ = -2, 0, 2 m" in cap and "u¹ (m, left)" in cap
+    assert "x¹ = −2, 0, 2 m" in cap and "u¹ (m, left)" in cap
     assert all("_" not in plain(t) for t in all_texts(fig))
 
 

@@ -1,7 +1,7 @@
 """Figures of 3D results (``result.dim == 3``), with the conventions, style and helpers of
 :mod:`shellfriction.plot` (which dispatches here on ``result.dim``).
 
-Three figures:
+The three figures of a 3D result:
 
 * :func:`contact_figure`: the contact states on the unrolled contact surface ω, a map over x¹
   (m) and the arc length s (m) along the cross-section, measured from its top x² = 0 (s < 0
@@ -9,12 +9,15 @@ Three figures:
   x¹ and x²) in the colour of its state, Model A's bonded / limiting equilibrium / apex (Model B's
   stick / slip), with the boundaries between the zones in black; panels of u¹ (m), u² (rad,
   contravariant) and u³ (m) on x³ = 0 over the same map, the zone boundaries drawn on them;
-* :func:`deformed_figure`: the contact surface X + s·U in a 3D view (mplot3d), the displacement
-  magnified by the stated factor s (:func:`deformed_scale`), coloured by state (top) and by the
-  magnitude |U| (m, bottom), with the undeformed outline dashed;
+* the deformed contact surface X + k·U in 3D, coloured by state and by |U|
+  (:mod:`shellfriction.deformedplot`, which uses this module's state colours and helpers);
 * :func:`fields_figure`: u¹, u², u³ over the foundation's cross-sections (y, z) at x¹ = -ℓ/2, 0,
   +ℓ/2 (the nearest grid lines; their x¹ is written on the figure), one colour scale per
-  component shared by the three sections, the contact curve in black.
+  component shared by the three sections, the contact curve in black; for Model B also the
+  body's v¹, v², v³ on the band outside the contact curve, with the same scales.
+
+A field at round-off level (at most :data:`ROUNDOFF` times the largest |U|, e.g. u¹ with
+symmetric ends) is drawn in grey with its largest value written in place of a colour scale.
 
 Array conventions (:mod:`shellfriction.results`): ``X``, ``U_cart`` are (3, N1, N2, N3) with the
 Cartesian components (x, y, z) in m, the contact face is x³ = 0 (index -1), contact arrays are
@@ -27,12 +30,11 @@ import numpy as np
 
 from .plot import STYLE, _model_label, _mpl, _new_figure, _norm_and_cmap
 
-__all__ = ["FIGSIZE_CONTACT_3D", "FIGSIZE_DEFORMED", "FIGSIZE_FIELDS_3D", "STATE_COLOURS",
-           "state_labels", "arc_length", "deformed_scale", "contact_figure", "deformed_figure",
-           "fields_figure", "contact_caption", "deformed_caption", "fields_caption"]
+__all__ = ["FIGSIZE_CONTACT_3D", "FIGSIZE_FIELDS_3D", "STATE_COLOURS", "ROUNDOFF",
+           "state_labels", "arc_length", "contact_figure", "fields_figure", "contact_caption",
+           "fields_caption"]
 
 FIGSIZE_CONTACT_3D = (6.4, 7.6)
-FIGSIZE_DEFORMED = (6.4, 3.6)
 FIGSIZE_FIELDS_3D = (6.4, 4.6)
 
 #: fill colour of each state on the maps (state 0, 1, 2): pale blue, salmon red, dark red
@@ -42,11 +44,6 @@ _BOUNDARY = "k"
 #: the long name of each state name of :data:`shellfriction.results.MODEL_STATE_NAMES`
 _LONG = {"bonded": "bonded", "limiting": "limiting equilibrium", "apex": "apex (u = 0)",
          "stick": "stick", "slip": "slip"}
-#: fraction of the surface's extent that the largest magnified displacement reaches, at most
-DEFORMED_FRACTION = 0.1
-#: the 3D view (elevation, azimuth) in degrees, and the colour of the undeformed outline
-VIEW = (24.0, -58.0)
-OUTLINE_COLOUR = "0.1"
 #: a field at most this fraction of the largest displacement is drawn as zero (round-off)
 ROUNDOFF = 1e-9
 _ZERO_FILL = "0.93"
@@ -147,6 +144,37 @@ def _negligible(result, f, unit: str) -> bool:
     ref = float(np.sqrt(np.sum(np.asarray(result.U_cart, float) ** 2, axis=0)).max())
     length = 1.0 if unit == "m" else float(np.max(np.abs(np.asarray(result.X, float)[1:])))
     return amax * length <= ROUNDOFF * ref
+
+
+_SUP = {"1": "¹", "2": "²", "3": "³"}
+_UNIT = {"1": "m", "2": "rad", "3": "m"}
+
+
+def _contact_fields(result) -> dict:
+    """u¹, u², u³ on the contact face (N1, N2), by index "1", "2", "3"."""
+    return {i: np.asarray(result.contact[f"u{i}"], float) for i in "123"}
+
+
+def _section_fields(result) -> dict:
+    """u¹, u², u³ of the foundation (and v¹, v², v³ of Model B's body), flattened together."""
+    out = {}
+    for k, i in enumerate("123"):
+        f = [np.asarray(result.u, float)[k].ravel()]
+        if result.body is not None:
+            f.append(np.asarray(result.body["v"], float)[k].ravel())
+        out[i] = np.concatenate(f)
+    return out
+
+
+def _zero_note(result, fields: dict) -> str:
+    """The caption's sentence on the fields (index -> array) at round-off level ("" if none)."""
+    zero = [f"u{_SUP[i]}" for i, f in fields.items() if _negligible(result, f, _UNIT[i])]
+    if not zero:
+        return ""
+    k = int(round(np.log10(ROUNDOFF)))
+    sup = str(k).translate(str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹"))
+    return (f" {', '.join(zero)} = 0 up to round-off (at most 10{sup} times the largest |U|):"
+            " drawn in grey, with its largest value written in place of a colour scale.")
 
 
 def _zero_style() -> dict:
@@ -276,7 +304,9 @@ def contact_caption(result) -> str:
     present = _present(state, len(labels))
     cols = ", ".join(f"{labels[k]} {_COLOUR_TEXT[k]}" for k in present)
     if result.model == "two-body":
-        law = "stick |s| < ε, slip |s| ≥ ε for the relative slip s"
+        eps = float(result.parameters.get("epsilon", 1e-10))
+        law = ("stick: the relative slip of the body over the foundation below ε = "
+               f"{eps:.0e} m, the Kikuchi–Oden regularisation; slip: at least ε")
     else:
         law = ("bonded: 2ν_F u³ + (u_α u^α)^½ < 0 (Hypothesis 1 strict), limiting "
                "equilibrium: equality (on the friction cone)"
@@ -293,166 +323,8 @@ def contact_caption(result) -> str:
             + ". The other panels: the axial displacement u¹ (m), the tangential displacement "
             "u² (rad, contravariant) and the normal displacement u³ (m, along the outward "
             "normal) of the foundation on x³ = 0 over the same map, with the same boundaries. "
-            "Signed fields on a symmetric blue–red scale, one-signed ones on viridis.")
-
-
-# =================================================================== deformed contact surface
-def deformed_scale(result) -> float:
-    """The magnification s of the deformed figure: the largest 1, 2 or 5 × 10^k for which the
-    largest displacement of the contact surface, times s, stays within
-    :data:`DEFORMED_FRACTION` of the surface's largest extent (1 for a zero displacement)."""
-    P = np.asarray(result.X, float)[:, :, :, -1]
-    U = np.asarray(result.U_cart, float)[:, :, :, -1]
-    umax = float(np.sqrt(np.sum(U * U, axis=0)).max())
-    size = float(np.max(np.ptp(P.reshape(3, -1), axis=1)))
-    if not (umax > 0 and np.isfinite(umax)):
-        return 1.0
-    raw = DEFORMED_FRACTION * size / umax
-    k = np.floor(np.log10(raw))
-    return float(max(m for m in (1.0, 2.0, 5.0, 10.0) if m * 10 ** k <= raw * (1 + 1e-12))
-                 * 10 ** k)
-
-
-def _scale_text(s: float, tex: bool) -> str:
-    k = int(np.floor(np.log10(s) + 1e-12))
-    m = s / 10 ** k
-    if -3 <= k <= 5:
-        return f"{s:g}"
-    mant = f"{m:g}" + (r" \times " if tex else " × ")
-    return (f"${mant}10^{{{k}}}$" if tex else f"{mant}10^{k}") if m != 1 else \
-        (f"$10^{{{k}}}$" if tex else f"10^{k}")
-
-
-def _view_text() -> str:
-    return (f"viewed from elevation {VIEW[0]:g}° and azimuth {VIEW[1]:g}° (from the side y < 0, "
-            "towards the x¹ = +ℓ/2 end)")
-
-
-def _towards_viewer() -> np.ndarray:
-    """Unit vector from the scene to the camera of :data:`VIEW` (data axes scaled alike)."""
-    el, az = np.radians(VIEW)
-    return np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
-
-
-def _outline_quads(P, lift: float) -> np.ndarray:
-    """The boundary of the surface P (3, N1, N2) as degenerate quads (a, b, b + δv, a + δv),
-    one per grid interval, v towards the viewer: in the orthographic view each projects onto
-    its segment a-b, and mplot3d's depth sort draws it after the cells it lies on (δ = ``lift``,
-    m, a few per cent of the scene) but behind the parts of the surface nearer the viewer."""
-    v = lift * _towards_viewer()[:, None]
-    edges = [P[:, 0, :], P[:, -1, :], P[:, :, 0], P[:, :, -1]]
-    segs = [np.stack([e[:, :-1], e[:, 1:], e[:, 1:] + v, e[:, :-1] + v], axis=-1)
-            for e in edges]
-    return np.concatenate([np.moveaxis(g, 0, -1) for g in segs], axis=0)   # (n, 4, 3)
-
-
-def deformed_figure(result, scale: float | None = None, title: str | None = None):
-    """The deformed contact surface X + s·U in 3D (see the module docstring), unsaved.
-    ``scale``: the magnification s (default :func:`deformed_scale`)."""
-    _require_3d(result, "deformed")
-    matplotlib, _ = _mpl()
-    from matplotlib.cm import ScalarMappable
-    from matplotlib.colors import LightSource, Normalize, to_rgba
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
-    from matplotlib.ticker import MaxNLocator
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-
-    s = deformed_scale(result) if scale is None else float(scale) if _is_number(scale) \
-        else float("nan")
-    if not (np.isfinite(s) and s > 0):
-        from .errors import ParameterError
-
-        raise ParameterError("scale", scale, "a finite number > 0")
-    P = np.asarray(result.X, float)[:, :, :, -1]
-    U = np.asarray(result.U_cart, float)[:, :, :, -1]
-    Q = P + s * U
-    C = _corners(Q)                                       # (3, N1+1, N2+1)
-    cells = np.stack([C[:, :-1, :-1], C[:, 1:, :-1], C[:, 1:, 1:], C[:, :-1, 1:]], axis=-1)
-    cells = np.moveaxis(cells, 0, -1).reshape(-1, 4, 3)   # (N1*N2, 4 corners, xyz)
-    size = float(np.max(np.ptp(P.reshape(3, -1), axis=1)))
-    outline = _outline_quads(P, 0.04 * size)
-    state = np.asarray(result.contact["state"]).astype(int)
-    labels = state_labels(result)
-    mag = np.sqrt(np.sum(U * U, axis=0))
-    norm = Normalize(0.0, float(mag.max()) or 1.0)
-    light = LightSource(azdeg=300, altdeg=45)
-    lo = np.minimum(P, Q).reshape(3, -1).min(axis=1)
-    hi = np.maximum(P, Q).reshape(3, -1).max(axis=1)
-    with matplotlib.rc_context(STYLE):
-        fig = _new_figure(FIGSIZE_DEFORMED)
-        axes = [fig.add_subplot(1, 2, k, projection="3d") for k in (1, 2)]
-        cmap = matplotlib.colormaps["viridis"]
-        faces = [np.array([to_rgba(STATE_COLOURS[k]) for k in state.ravel()]),
-                 cmap(norm(mag.ravel()))]
-        edge = np.array(to_rgba(OUTLINE_COLOUR))
-        for ax, fc in zip(axes, faces):
-            lit = light.shade_normals(_cell_normals(cells), fraction=1.0)
-            fc = fc.copy()
-            fc[:, :3] *= (0.45 + 0.55 * lit)[:, None]
-            # one collection: the cells (edges in their own colour, no seams) and the outline
-            # (transparent faces, dark edges), depth-sorted together
-            poly = Poly3DCollection(np.concatenate([cells, outline]),
-                                    facecolors=np.concatenate([fc, np.zeros((len(outline), 4))]),
-                                    edgecolors=np.concatenate([fc, np.tile(edge, (len(outline), 1))]),
-                                    linewidths=0.8)
-            ax.add_collection3d(poly)
-            ax.set_xlim(lo[0], hi[0])
-            ax.set_ylim(lo[1], hi[1])
-            ax.set_zlim(lo[2], hi[2])
-            ax.set_box_aspect(np.maximum(hi - lo, 1e-9 * float(np.max(hi - lo))), zoom=0.86)
-            ax.view_init(elev=VIEW[0], azim=VIEW[1])
-            ax.set_proj_type("ortho")
-            for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
-                axis.set_major_locator(MaxNLocator(nbins=4, steps=[1, 2, 5, 10]))
-            ax.set_xlabel("$x$ (m)", labelpad=-4)
-            ax.set_ylabel("$y$ (m)", labelpad=-4)
-            ax.set_zlabel("$z$ (m)", labelpad=-6)
-            ax.tick_params(pad=-2, labelsize=7)
-            ax.patch.set_alpha(0.0)              # the neighbour's axis label stays visible
-        axes[0].set_title("coloured by contact state")
-        axes[1].set_title("coloured by $|U|$")
-        sm = ScalarMappable(norm=norm, cmap=cmap)
-        _colourbar(fig, sm, axes[1], "$|U|$ (m) on $x^3 = 0$", shrink=0.6, pad=0.1)
-        handles = [Patch(facecolor=STATE_COLOURS[k], edgecolor="0.3", lw=0.5, label=labels[k])
-                   for k in _present(state, len(labels))]
-        handles.append(Line2D([], [], color=OUTLINE_COLOUR, lw=0.8,
-                              label="undeformed outline"))
-        fig.legend(handles=handles, loc="outside lower center", ncols=len(handles),
-                   frameon=False)
-        fig.suptitle(title or f"{_model_label(result)}: deformed contact surface, "
-                     f"displacement magnified {_scale_text(s, True)} times")
-        return fig
-
-
-def _is_number(v) -> bool:
-    try:
-        float(v)
-    except (TypeError, ValueError):
-        return False
-    return True
-
-
-def _cell_normals(cells) -> np.ndarray:
-    """Unit normals (n, 3) of quads (n, 4, 3) from their diagonals."""
-    n = np.cross(cells[:, 2] - cells[:, 0], cells[:, 3] - cells[:, 1])
-    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
-
-
-def deformed_caption(result, scale: float | None = None) -> str:
-    """Caption of the deformed figure (plain text, with this result's numbers)."""
-    s = deformed_scale(result) if scale is None else float(scale)
-    U = np.asarray(result.U_cart, float)[:, :, :, -1]
-    umax = float(np.sqrt(np.sum(U * U, axis=0)).max())
-    labels = state_labels(result)
-    present = _present(result.contact["state"], len(labels))
-    cols = ", ".join(f"{labels[k]} {_COLOUR_TEXT[k]}" for k in present)
-    return (f"{_model_label(result)}, {_grid_text(result)}, {_surface_text(result)}: the "
-            f"deformed contact surface X + sU (Cartesian x, y, z in m), the displacement U "
-            f"magnified s = {_scale_text(s, False)} times (the largest |U| = {umax:.3g} m), "
-            f"{_view_text()}; black line: the outline of the undeformed surface. "
-            f"Left: coloured by contact state ({cols}), each node's cell (± half a grid step); "
-            "right: coloured by |U| (m). Shaded by a light from the upper left.")
+            "Signed fields on a symmetric blue–red scale, one-signed ones on viridis."
+            + _zero_note(result, _contact_fields(result)))
 
 
 # ================================================================ cross-sections x¹ = const
@@ -469,37 +341,40 @@ def _section_rows(result) -> list[int]:
 
 def fields_figure(result, title: str | None = None):
     """u¹, u², u³ over the cross-sections at x¹ = -ℓ/2, 0, +ℓ/2 (see the module docstring),
-    unsaved."""
+    unsaved; for Model B the body's v¹, v², v³ on the band outside the contact curve, with the
+    same colour scale."""
     _require_3d(result, "fields")
     matplotlib, _ = _mpl()
     rows = _section_rows(result)
     x1 = np.asarray(result.x1, float)
-    X = np.asarray(result.X, float)
-    u = np.asarray(result.u, float)
+    parts = [(np.asarray(result.X, float), np.asarray(result.u, float))]
+    if result.body is not None:
+        parts.append((np.asarray(result.body["X"], float), np.asarray(result.body["v"], float)))
     comps = [(0, "1", "m", "axial"), (1, "2", "rad", "tangential"), (2, "3", "m", "normal")]
+    X = parts[0][0]
     with matplotlib.rc_context(STYLE):
         fig = _new_figure(FIGSIZE_FIELDS_3D)
         axes = fig.subplots(len(rows), 3, sharex=True, sharey=True, squeeze=False)
         for j, (k, idx, unit, what) in enumerate(comps):
-            zero = _negligible(result, u[k], unit)
-            norm, cmap = _norm_and_cmap([u[k, i] for i in rows])
+            both = _section_fields(result)[idx]
+            zero = _negligible(result, both, unit)
+            norm, cmap = _norm_and_cmap([f[k, i] for _, f in parts for i in rows])
             for r, i in enumerate(rows):
                 ax = axes[r, j]
-                if zero:
-                    mesh = ax.pcolormesh(X[1, i], X[2, i], np.zeros(X[1, i].shape),
-                                         **_zero_style())
-                else:
-                    mesh = ax.pcolormesh(X[1, i], X[2, i], u[k, i], shading="gouraud",
-                                         norm=norm, cmap=cmap)
+                for Y, f in parts:
+                    style = _zero_style() if zero else dict(shading="gouraud", norm=norm,
+                                                             cmap=cmap)
+                    mesh = ax.pcolormesh(Y[1, i], Y[2, i], 0 * f[k, i] if zero else f[k, i],
+                                         **style)
                 ax.plot(X[1, i, :, -1], X[2, i, :, -1], color="k", lw=0.7)
                 ax.set_aspect("equal")
-            axes[0, j].set_title(f"{what} $u^{idx}$")
+            sym = f"$u^{idx}$" + (f", $v^{idx}$" if len(parts) > 1 else "")
+            axes[0, j].set_title(f"{what} {sym}")
+            kw = dict(location="bottom", shrink=0.9, pad=0.02)
             if zero:
-                _zero_colourbar(fig, mesh, axes[:, j], idx, u[k], unit, location="bottom",
-                                shrink=0.9, pad=0.02)
+                _zero_colourbar(fig, mesh, axes[:, j], idx, both, unit, **kw)
             else:
-                _colourbar(fig, mesh, axes[:, j], f"$u^{idx}$ ({unit})", location="bottom",
-                           shrink=0.9, pad=0.02)
+                _colourbar(fig, mesh, axes[:, j], f"{sym} ({unit})", **kw)
             axes[-1, j].set_xlabel("$y$ (m)")
         for r, i in enumerate(rows):
             axes[r, 0].set_ylabel(f"$x^1 = {x1[i]:.3g}$ m\n$z$ (m)")
@@ -511,11 +386,31 @@ def fields_figure(result, title: str | None = None):
 def fields_caption(result) -> str:
     """Caption of the 3D fields figure (plain text)."""
     x1 = np.asarray(result.x1, float)
-    at = ", ".join(f"{x1[i]:.3g}" for i in _section_rows(result))
+    at = ", ".join(_num(x1[i]) for i in _section_rows(result))
+    body = ("; the overlying body's v¹, v², v³ (the band outside the contact curve, "
+            f"{len(result.body['x3'])} nodes across) share each column's colour scale"
+            if result.body is not None else "")
+    note = _zero_note(result, _section_fields(result))
     return (f"{_model_label(result)}, {_grid_text(result)}, {_surface_text(result)}: the "
             "foundation's axial displacement u¹ (m, left), tangential displacement u² (rad, "
             "contravariant, middle) and normal displacement u³ (m, along the outward normal, "
             f"right) over the cross-sections (y, z) (m) at x¹ = {at} m (rows, the grid lines "
-            "nearest −ℓ/2, 0, +ℓ/2); the contact curve x³ = 0 in black. One colour scale per "
-            "component, shared by the sections: signed fields on a symmetric blue–red scale, "
-            "one-signed ones on viridis.")
+            f"nearest −ℓ/2, 0, +ℓ/2); the contact curve x³ = 0 in black{body}. One colour scale "
+            "per component, shared by the sections: signed fields on a symmetric blue–red "
+            "scale, one-signed ones on viridis." + note)
+
+
+def _sci_text(v: float) -> str:
+    """v for a caption in scientific notation with Unicode superscripts, e.g. 3.91 × 10⁻⁴."""
+    if v == 0 or not np.isfinite(v):
+        return f"{v:g}"
+    k = int(np.floor(np.log10(abs(v))))
+    if -2 <= k <= 3:
+        return _num(float(f"{v:.3g}"))
+    sup = str(k).translate(str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹"))
+    return f"{_num(float(f'{v / 10 ** k:.3g}'))} × 10{sup}"
+
+
+def _num(v: float) -> str:
+    """A number for a caption, with a typographic minus."""
+    return f"{v:.3g}".replace("-", "−")
