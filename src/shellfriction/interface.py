@@ -46,7 +46,7 @@ tension on a convex profile holds at most that ratio).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.linalg as sla
@@ -319,6 +319,21 @@ class InterfaceSolution:
     message: str = ""
 
 
+def coulomb_to_ko(I: Interface, C: Interface, zc) -> np.ndarray:
+    """A Kikuchi–Oden start from the exact Coulomb solution: the same displacements, and at the
+    stick nodes (|s| < ε) the slip the linear branch needs to carry Coulomb's friction force,
+    s = -t ε/(ν_F λ⁺)."""
+    u, w, t = C.split(zc)
+    v = C.body_face(u, w)
+    lamT = C.lam_T((C.SB @ v - C.gB)[C.iN])
+    s = C.R @ w
+    stick = C.node_norm(s) < I.eps
+    ok = stick & (lamT > 0)
+    s = s.copy()
+    s[ok] = -t[ok] * I.eps / (I.nu_F * lamT[ok])
+    return np.concatenate([u, np.linalg.solve(I.R, s)])
+
+
 def _newton(I: Interface, z0, tol, max_iter):
     from .solvers.newton import newton
 
@@ -343,6 +358,24 @@ def solve_interface(I: Interface, *, tol: float = 1e-10, max_iter: int = 60,
     if nr.converged:
         return InterfaceSolution(nr.x, nr.iterations, history, stages, "newton+tied",
                                  time.perf_counter() - t0)
+    if I.law == "kikuchi-oden":
+        # the exact Coulomb solution is the ε → 0 limit of the regularised one: solve it (the
+        # better-conditioned problem) and start the Kikuchi–Oden Newton from it
+        try:
+            C = replace(I, law="coulomb")
+            sc = solve_interface(C, tol=tol, max_iter=max_iter, min_step=min_step,
+                                 max_stages=max_stages)
+            history += sc.history
+            stages += [dict(st, law="coulomb") for st in sc.stages]
+            nr = _newton(I, coulomb_to_ko(I, C, sc.z), tol, max_iter)
+            history += nr.history
+            stages.append(dict(theta=1.0, start="coulomb", iterations=nr.iterations,
+                               converged=nr.converged, residual=nr.history[-1]))
+            if nr.converged:
+                return InterfaceSolution(nr.x, sc.iterations + nr.iterations, history, stages,
+                                         "newton+coulomb-predictor", time.perf_counter() - t0)
+        except ConvergenceError:
+            pass
     # continuation in the load shape from the balanced load
     I.theta = 0.0
     nr = _newton(I, I.tied(), tol, max_iter)
