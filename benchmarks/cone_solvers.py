@@ -3,19 +3,26 @@
     python benchmarks/cone_solvers.py [--repeat 3] [--faces 17x65,33x129] [--rows 129,257,513]
                                       [--clarabel-max-n 4000]
 
-3D: the face of a box foundation (N1 x N2 face nodes, N3 = 9 depth nodes, clamped bottom) with a
-curved Koiter-like shell on it, condensed onto the face: P = the exact Schur complement (the
-discrete Dirichlet-to-Neumann map, through the face eigenvectors of the graded 7-point
-operator, per displacement component: normal stiffness lambda + 2 mu, tangential mu) + the
-shell's membrane energy (strains e_ab = sym grad u_t - b_ab u3, curvature b_22 = 1/2) and
-bending (a discrete biharmonic on u3). Loads: hoop tension on the x2 edges, axial tension on the
-x1 edges and a uniform inward body force; one 3D cone per face node, z = (-2 nu_F u3, u1, u2).
-2D: the same construction with one face row (N1 = 1, u1 absent, 2D cones), and the real
-2D Model A contact row of the package (shell_model, the paper's case and the apex case).
+3D (``face_problem``): the face of a box foundation (N1 x N2 face nodes over a length 4 m and a
+hoop width 2 pi m, depth 1 m with N3 = 9 nodes, bottom clamped) under a curved Koiter-like
+shell, condensed onto the face. P = the exact Schur complement of the foundation's graded
+7-point operator (the discrete Dirichlet-to-Neumann map, from the face eigenvectors and a
+continued fraction in depth; normal stiffness lambda + 2 mu, tangential mu, E = 1000 Pa,
+nu = 0.45) + the shell's membrane energy (e_ab = sym grad u_t - b_ab u3, b_22 = -1/2 for the
+outward normal, E h = 8000 * 0.125) and bending (a discrete biharmonic on u3, E h^3 / 12).
+Loads: hoop tension on the x2 edges, axial tension on the x1 edges, a normal load
+f3 (1 - 2.5 x^2) (inward in the middle, outward near the hoop edges, where the bonded solution
+would lift off: apex nodes). One cone per face node, z = (-2 nu_F u3, u1, u2), nu_F = 0.3.
+The three states are all present (about 45 % of the nodes not bonded).
+2D: the same with one face row (N1 = 1, 2D cones), and the package's real 2D Model A contact
+row (shell_model + solvers.linear, the paper's case and the apex case b = 1.8, nu_bar = 0.45,
+nu_F = 0.3).
 
-Every time is the median of ``repeat`` runs in this process (medians are printed beside the
-iteration counts); the machine is shared, so trust ratios more than seconds. Output: stdout and
-benchmarks/cone_solvers.txt.
+Columns: iterations, median seconds of ``repeat`` runs in this process, the Cholesky of P, the
+W_EE cache (columns or the whole W), the Newton steps (s, of the last run), max KKT residual,
+|dw| against the first row of the problem, the states. "ssn, warm" starts from the multipliers
+of the next coarser face (injection + averaging, times 1/4). The machine is shared: trust
+ratios more than seconds. Output: stdout and benchmarks/cone_solvers.txt.
 """
 
 from __future__ import annotations
@@ -125,7 +132,7 @@ def face_problem(N1, N2, *, N3=9, length=4.0, width=2 * np.pi, depth=1.0, E_bar=
     P = 0.5 * (P + P.T)
     # loads: edge tractions (tension) and the normal body force
     q = np.zeros(n)
-    x2 = np.linspace(-1, 1, N2)
+    x2 = np.linspace(-1, 1, N2)          # normalised hoop coordinate
     edge2 = np.zeros((N1, N2))
     edge2[:, 0], edge2[:, -1] = -1.0, 1.0
     q[i_u2] += (h * tau * edge2 * (h1 if three else 1.0)).ravel()
@@ -162,45 +169,60 @@ def median(xs):
     return float(np.median(xs))
 
 
-def run(name, problem, backends, repeat, reference=None):
+def run(name, problem, variants, repeat, reference=None):
+    """Solve ``problem`` with every (label, backend, warm_start) of ``variants`` ``repeat``
+    times; one row per variant (median seconds; |dw| against the first variant's w)."""
     from shellfriction.errors import ConvergenceError
     from shellfriction.solvers.cone import solve_cone
 
-    rows = []
-    for be in backends:
+    rows, results = [], {}
+    for label, be, warm in variants:
         secs, res, err = [], None, ""
         for _ in range(repeat):
             t0 = time.perf_counter()
             try:
-                res = solve_cone(problem, be)
+                res = solve_cone(problem, be, warm_start=warm,
+                                 kkt_tol=1e-5 if be == "clarabel" else 1e-8)
             except ConvergenceError as e:
                 res, err = e.result, "FAILED"
             secs.append(time.perf_counter() - t0)
-        ref = reference if reference is not None else res.w
-        dw = float(np.abs(res.w - ref).max() / max(np.abs(ref).max(), 1e-300))
+        if reference is None:
+            reference = res.w
+        dw = float(np.abs(res.w - reference).max() / max(np.abs(reference).max(), 1e-300))
         c = res.counts()
         t = res.timings
-        rows.append(dict(problem=name, n=problem.n, cones=problem.n_cones, backend=be,
+        rows.append(dict(problem=name, n=problem.n, cones=problem.n_cones, backend=label,
                          method=res.method + (" " + err if err else ""), it=res.iterations,
                          sec=median(secs), kkt=max(res.kkt.values()), dw=dw,
                          states=f"{c['bonded']}/{c['limiting']}/{c['apex']}",
-                         fact=t.get("factorisation", np.nan), cols=t.get("columns", np.nan)))
-        if reference is None:
-            reference = res.w
+                         fact=t.get("factorisation", np.nan), cols=t.get("columns", np.nan),
+                         newton=t.get("newton", np.nan)))
         print(_fmt_row(rows[-1]), flush=True)
-    return rows, reference
+        results[label] = res
+    return rows, results
 
 
-HEADER = (f"{'problem':<22}{'n':>7}{'cones':>7}  {'backend':<9}{'method':<22}{'iter':>5}"
-          f"{'seconds':>9}{'chol P':>8}{'cols':>7}{'max KKT':>10}{'|dw|/|w|':>10}  "
-          f"bonded/limiting/apex")
+HEADER = (f"{'problem':<24}{'n':>6}{'cones':>6}  {'backend':<15}{'method':<24}{'iter':>5}"
+          f"{'seconds':>9}{'chol P':>8}{'W_EE':>8}{'Newton':>8}{'max KKT':>9}{'|dw|/|w|':>10}"
+          f"  bonded/limiting/apex")
 
 
 def _fmt_row(r):
     f = lambda x: "-" if not np.isfinite(x) else f"{x:.2f}"      # noqa: E731
-    return (f"{r['problem']:<22}{r['n']:>7}{r['cones']:>7}  {r['backend']:<9}{r['method']:<22}"
-            f"{r['it']:>5}{r['sec']:>9.2f}{f(r['fact']):>8}{f(r['cols']):>7}{r['kkt']:>10.1e}"
-            f"{r['dw']:>10.1e}  {r['states']}")
+    return (f"{r['problem']:<24}{r['n']:>6}{r['cones']:>6}  {r['backend']:<15}{r['method']:<24}"
+            f"{r['it']:>5}{r['sec']:>9.2f}{f(r['fact']):>8}{f(r['cols']):>8}{f(r['newton']):>8}"
+            f"{r['kkt']:>9.1e}{r['dw']:>10.1e}  {r['states']}")
+
+
+def prolong(lam, N1, N2):
+    """Multipliers of the (N1 x N2)-face problem on the (2 N1 - 1) x (2 N2 - 1) face: injection
+    and averaging, times 1/4 (nodal forces scale with the face area per node)."""
+    c = lam.reshape(N1, N2, -1)
+    f = np.zeros((2 * N1 - 1, 2 * N2 - 1, c.shape[2]))
+    f[::2, ::2] = c
+    f[1::2, ::2] = 0.5 * (c[:-1] + c[1:])
+    f[:, 1::2] = 0.5 * (f[:, :-1:2] + f[:, 2::2])
+    return 0.25 * f.ravel()
 
 
 def main(argv=None):
@@ -218,19 +240,32 @@ def main(argv=None):
     print("\n".join(lines), flush=True)
     for spec in a.rows.split(",") if a.rows else []:
         N2 = int(spec)
+        three = [("lcp", "lcp", None), ("ssn", "ssn", None), ("clarabel", "clarabel", None)]
         for label, kw in (("paper", {}), ("apex", dict(b=1.8, nu_bar=0.45, nu_F=0.3))):
-            pr = ConeProblem(*real_2d(N2, **kw))
-            rows, _ = run(f"2D Model A {label} {N2}", pr, ["lcp", "ssn", "clarabel"], a.repeat)
+            try:
+                pr = ConeProblem(*real_2d(N2, **kw))
+            except Exception as e:                       # the model is not importable here
+                print(f"2D Model A {label} {N2}: skipped ({type(e).__name__}: {e})")
+                continue
+            rows, _ = run(f"2D Model A {label} {N2}", pr, three, a.repeat)
             lines += [_fmt_row(r) for r in rows]
         pr = ConeProblem(*face_problem(1, N2))
-        rows, _ = run(f"2D row 1x{N2}", pr, ["lcp", "ssn", "clarabel"], a.repeat)
+        rows, _ = run(f"2D row 1x{N2}", pr, three, a.repeat)
         lines += [_fmt_row(r) for r in rows]
+    coarse = {}
     for spec in a.faces.split(",") if a.faces else []:
         N1, N2 = (int(x) for x in spec.split("x"))
         pr = ConeProblem(*face_problem(N1, N2))
-        bes = ["ssn"] + (["clarabel"] if pr.n <= a.clarabel_max_n else [])
-        rows, _ = run(f"3D face {N1}x{N2}", pr, bes, a.repeat)
+        variants = [("ssn", "ssn", None)]
+        c = coarse.get(((N1 + 1) // 2, (N2 + 1) // 2))
+        if c is not None:
+            variants.append(("ssn, warm", "ssn", prolong(c, (N1 + 1) // 2, (N2 + 1) // 2)))
+        if pr.n <= a.clarabel_max_n:
+            variants.append(("clarabel", "clarabel", None))
+        rows, results = run(f"3D face {N1}x{N2}", pr, variants, a.repeat)
         lines += [_fmt_row(r) for r in rows]
+        coarse[(N1, N2)] = results["ssn"].lam
+        del pr, results
     OUT.write_text("\n".join(lines) + "\n")
 
 

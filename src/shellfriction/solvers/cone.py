@@ -71,6 +71,8 @@ class ConeProblem:
         if q.shape != (n,):
             raise ParameterError("q", f"array of shape {q.shape}", f"shape ({n},) to match P")
         dims = np.asarray(self.dims)
+        if dims.size == 0:
+            dims = dims.astype(np.int64).reshape(0)
         if dims.ndim != 1 or not np.issubdtype(dims.dtype, np.integer) \
                 or not np.isin(dims, (1, 2, 3)).all():
             raise ParameterError("dims", _short(self.dims), "a 1-D sequence of integers in {1, 2, 3}")
@@ -186,8 +188,9 @@ class ConeResult:
 @dataclass
 class BackendOutput:
     """What a backend returns to :func:`solve_cone`: w (n,), lam (m,), iterations, history
-    (list of dicts with "residual"; the state counts are filled in by solve_cone when a backend
-    leaves them out but gives "z"), method, timings, and optionally w_free = P^{-1} q."""
+    (one dict per iteration with "residual" and the counts "bonded", "limiting", "apex", None
+    where the backend cannot tell), method, timings, and optionally w_free = P^{-1} q (used in
+    the residual scales; solve_cone computes everything else from w and lam itself)."""
 
     w: np.ndarray
     lam: np.ndarray
@@ -482,12 +485,20 @@ def _clarabel_backend(problem: ConeProblem, *, tol, max_iter, warm_start) -> Bac
         s.verbose = False
         s.max_iter = max_iter or 200
         s.presolve_enable = False
+        s.max_threads = 1                      # like every solver here (a shared machine)
+        s.direct_solve_method = "faer"          # supernodal: 4x qdldl on these dense P
         opts = dict(opts)
         s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = s.tol_ktratio = opts.pop("tol")
         for k, v in opts.items():
             setattr(s, k, v)
-        sol = clarabel.DefaultSolver(Pu, -problem.q / sq, A, np.zeros(problem.m), cones,
-                                     s).solve()
+        try:
+            solver = clarabel.DefaultSolver(Pu, -problem.q / sq, A, np.zeros(problem.m), cones,
+                                            s)
+        except Exception:                                 # pragma: no cover - older clarabel
+            s.direct_solve_method = "qdldl"
+            solver = clarabel.DefaultSolver(Pu, -problem.q / sq, A, np.zeros(problem.m), cones,
+                                            s)
+        sol = solver.solve()
         seconds.append(float(sol.solve_time))
         w = np.asarray(sol.x, float) * (sq / sP)
         lam = np.asarray(sol.z, float) * sq
@@ -501,7 +512,8 @@ def _clarabel_backend(problem: ConeProblem, *, tol, max_iter, warm_start) -> Bac
     return BackendOutput(w=w, lam=lam, iterations=int(sol.iterations),
                          history=[dict(residual=float("nan"), status=str(sol.status),
                                        bonded=None, limiting=None, apex=None)],
-                         method=f"clarabel ({sol.status})",
+                         method=f"clarabel ({sol.status}" + (f"; {len(seconds)} runs)"
+                                                             if len(seconds) > 1 else ")"),
                          timings=dict(clarabel=float(sol.solve_time), attempts=len(seconds),
                                       clarabel_all=float(sum(seconds)),
                                       wall=time.perf_counter() - t0), w_free=w_free)
