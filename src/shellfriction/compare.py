@@ -6,7 +6,8 @@ between the foundation fields (section 3.2), on a common grid.
 with the sums over the nodes (y²_k, y³_l) of a uniform grid of the foundation (the paper: N × N
 with N = 250). When both models were solved on the same grid the sums run over its nodes; when
 they were not, both fields are interpolated (bilinearly in (x², x³), which is exact for the Q1
-fields of :mod:`foundation`) onto the common grid given by ``grid=(N2, N3)``, by default the finer
+fields of :mod:`elasticity`) onto the common grid given by ``grid=(N2, N3)`` (``(N1, N2, N3)``
+in 3D, where u¹ is compared too), by default the finer
 of the two in each direction. The max-norm variant is max|u_A - u_B| / max(max|u_A|, max|u_B|).
 """
 
@@ -19,40 +20,66 @@ import numpy as np
 
 from .results import Result
 
+#: a component whose largest value in both models is below ZERO times the largest displacement
+#: vanishes (to rounding) in both: its relative error is reported as 0
+ZERO = 1e-10
 
-def _on_grid(res: Result, x2, x3) -> np.ndarray:
-    """Foundation field of a result on the tensor grid (x2, x3), shape (2, len(x2), len(x3))."""
-    if len(x2) == res.N2 and len(x3) == res.N3 and np.allclose(x2, res.x2) and np.allclose(x3, res.x3):
+
+def _axes(res: Result) -> tuple:
+    return (res.x2, res.x3) if res.x1 is None else (res.x1, res.x2, res.x3)
+
+
+def _on_grid(res: Result, axes) -> np.ndarray:
+    """Foundation field of a result on the tensor grid of ``axes`` ((x2, x3) or (x1, x2, x3)),
+    shape (d, *len(axes)); multilinear interpolation, exact for the Q1 fields."""
+    own = _axes(res)
+    if all(len(a) == len(b) and np.allclose(a, b) for a, b in zip(axes, own)):
         return res.u
     from scipy.interpolate import RegularGridInterpolator
 
-    X2, X3 = np.meshgrid(x2, x3, indexing="ij")
-    pts = np.column_stack([X2.ravel(), X3.ravel()])
-    out = np.empty((2, len(x2), len(x3)))
-    for c in range(2):
-        f = RegularGridInterpolator((res.x2, res.x3), res.u[c], method="linear")
-        out[c] = f(pts).reshape(X2.shape)
+    mesh = np.meshgrid(*axes, indexing="ij")
+    pts = np.column_stack([m.ravel() for m in mesh])
+    out = np.empty((res.u.shape[0],) + mesh[0].shape)
+    for c in range(res.u.shape[0]):
+        f = RegularGridInterpolator(own, res.u[c], method="linear")
+        out[c] = f(pts).reshape(mesh[0].shape)
     return out
 
 
-def relative_error(a: Result, b: Result, grid: tuple[int, int] | None = None) -> dict:
-    """The paper's relative error and the max-norm variant for u² and u³ (dimensionless).
+def relative_error(a: Result, b: Result, grid: tuple | None = None) -> dict:
+    """The paper's relative error and the max-norm variant for every displacement component
+    (u², u³ in the plane; u¹, u², u³ in 3D; dimensionless).
 
-    Returns ``{"u2": .., "u3": .., "max_u2": .., "max_u3": .., "grid": [N2, N3]}``."""
+    ``grid``: (N2, N3) or, in 3D, (N1, N2, N3); default the finer of the two results' grids in
+    each direction. Returns ``{"u2": .., "u3": .., "max_u2": .., "max_u3": .., "grid": [...]}``
+    (and "u1", "max_u1" in 3D)."""
+    if (a.x1 is None) != (b.x1 is None):
+        raise ValueError("both results must have the same dimension")
+    A, B = _axes(a), _axes(b)
     if grid is None:
-        grid = (max(a.N2, b.N2), max(a.N3, b.N3))
+        grid = tuple(max(len(p), len(q)) for p, q in zip(A, B))
+    if len(grid) != len(A):
+        raise ValueError(f"grid must give {len(A)} sizes, not {len(grid)}")
     x3min = min(a.x3[0], b.x3[0])
-    x2 = np.linspace(a.x2[0], a.x2[-1], grid[0])
-    x3 = np.linspace(x3min, 0.0, grid[1])
-    ua, ub = _on_grid(a, x2, x3), _on_grid(b, x2, x3)
+    axes = [np.linspace(p[0], p[-1], n) for p, n in zip(A[:-1], grid[:-1])]
+    axes.append(np.linspace(x3min, 0.0, grid[-1]))
+    ua, ub = _on_grid(a, axes), _on_grid(b, axes)
+    names = ("u2", "u3") if a.x1 is None else ("u1", "u2", "u3")
     out = {}
-    for c, name in enumerate(("u2", "u3")):
+    # the physical size of every component (u² in rad times the radius scale), to recognise a
+    # component that vanishes in both models (u¹ in the plane-strain limit): error 0 there
+    big = max(float(np.abs(ua[c]).max() * (a.X.std() if n == "u2" else 1.0)) for c, n in
+              enumerate(names))
+    for c, name in enumerate(names):
         d = ua[c] - ub[c]
         den = np.sqrt(np.sum(ua[c] ** 2 + ub[c] ** 2))
-        out[name] = float(np.sqrt(np.sum(d**2)) / den) if den > 0 else 0.0
         mden = max(np.abs(ua[c]).max(), np.abs(ub[c]).max())
+        if name == "u1" and mden <= ZERO * big:
+            out[name] = out["max_" + name] = 0.0
+            continue
+        out[name] = float(np.sqrt(np.sum(d**2)) / den) if den > 0 else 0.0
         out["max_" + name] = float(np.abs(d).max() / mden) if mden > 0 else 0.0
-    out["grid"] = [int(grid[0]), int(grid[1])]
+    out["grid"] = [int(n) for n in grid]
     return out
 
 
@@ -67,7 +94,7 @@ class Comparison:
 
     @property
     def relative_error(self) -> dict:
-        return {"u2": self.errors["u2"], "u3": self.errors["u3"]}
+        return {k: self.errors[k] for k in ("u1", "u2", "u3") if k in self.errors}
 
     def summary(self, contact: bool = True) -> dict:
         """The JSON object of ``shellfriction compare --json``."""
@@ -77,8 +104,9 @@ class Comparison:
             sb.pop("contact")
         return {
             "relative_error": self.relative_error,
-            "max_norm_error": {"u2": self.errors["max_u2"], "u3": self.errors["max_u3"]},
-            "comparison_grid": {"N2": self.errors["grid"][0], "N3": self.errors["grid"][1]},
+            "max_norm_error": {k: self.errors["max_" + k] for k in self.relative_error},
+            "comparison_grid": dict(zip(("N2", "N3") if len(self.errors["grid"]) == 2
+                                        else ("N1", "N2", "N3"), self.errors["grid"])),
             "parameters": sa["parameters"],
             "shell": sa,
             "two_body": sb,
@@ -86,7 +114,7 @@ class Comparison:
         }
 
 
-def compare(case, grid: tuple[int, int] | None = None) -> Comparison:
+def compare(case, grid: tuple | None = None) -> Comparison:
     """Solve both models for ``case`` and compare their foundation fields."""
     from . import shell_model, two_body
 

@@ -380,7 +380,8 @@ def _renamed(exc: ParameterError) -> ParameterError:
     """The same error under the Case key (geometry names them 'profile.y' and so on)."""
     base = f"parameter {exc.name!r} = {exc.value!r} is invalid: valid range is {exc.valid}"
     extra = str(exc)[len(base):].strip()[1:-1] if str(exc).startswith(base) else ""
-    return ParameterError(_PROFILE_NAMES.get(exc.name, "profile"), exc.value, exc.valid, extra)
+    name = _PROFILE_NAMES.get(exc.name, exc.name if exc.name in KEYS else "profile")
+    return ParameterError(name, exc.value, exc.valid, extra)
 
 
 def _toml(v) -> str:
