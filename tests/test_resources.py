@@ -322,7 +322,8 @@ def measured_peak(model, grid: dict) -> int:
     ("shell", dict(N2=41, N3=201)), ("shell", dict(N2=401, N3=5)),
     ("shell", dict(dim=3, N1=9, N2=21, N3=7)),
     ("two-body", dict(N2=101, N3=21)), ("two-body", dict(N2=201, N3=41)),
-    ("two-body", dict(N2=101, N3=21, N3_body=17))])
+    ("two-body", dict(N2=101, N3=21, N3_body=17)),
+    ("two-body", dict(dim=3, N1=9, N2=33, N3=9, N3_body=5))])
 def test_estimate_within_a_factor_two_of_the_measured_peak(model, grid):
     """Peak RSS of a fresh process that solves the case (RUSAGE_CHILDREN of a subprocess)
     against the estimate: within a factor 2 either way (the calibration grids of the module

@@ -273,6 +273,31 @@ def _two_body_2d(case) -> MemoryEstimate:
                           grid_names=("N2", "N3", "N3_body"), items=items)
 
 
+@register_estimator("two-body", dim=3)
+def _two_body_3d(case) -> MemoryEstimate:
+    """Both 3D bodies factorised with their interface Schur complements, and the dense interface
+    Newton (5 unknowns per interface node with Kikuchi-Oden, 7 with Coulomb; the Jacobian, its
+    LU and the per-node block masks). The factor and dense coefficients are Model A's 3D ones
+    (the same factorisation and dense kernels); checked on 9 x 33 x 9 x 5 and 13 x 49 x 9 x 5
+    (see tests/test_resources.py)."""
+    N1, N2, N3 = int(case.N1), int(case.N2), int(case.N3)
+    N3b = int(getattr(case, "N3_body", 9))
+    cells = (N1 - 1) * (N2 - 1) * ((N3 - 1) + (N3b - 1))
+    nF = 3 * N1 * N2 * (N3 - 1)
+    nB = 3 * N1 * N2 * N3b
+    m = 3 * N1 * N2
+    per = 7 if getattr(case, "friction_law", "kikuchi-oden") == "coulomb" else 5
+    nz = per * N1 * N2
+    kA = ("shell", 3)
+    items = {"assembly": C_ASSEMBLY[kA] * cells,
+             "sparse factor fill": C_FILL[kA] * (nF ** (4.0 / 3.0) + nB ** (4.0 / 3.0)),
+             "dense Schur/condensed matrices": C_DENSE[kA] * 8.0 * 2 * m * m,
+             "dense Newton Jacobian": 3 * 8.0 * nz * nz + 2 * (2 * N1 * N2) ** 2,
+             "fields/results": 3 * C_FIELDS * N1 * N2 * (N3 + N3b)}
+    return MemoryEstimate(model="two-body", grid=(N1, N2, N3, N3b),
+                          grid_names=("N1", "N2", "N3", "N3_body"), items=items, dim=3)
+
+
 # ====================================================================== what is available
 def _read_int(path) -> int | None:
     """An integer from a one-line file; None if missing, unreadable, "max" or unlimited."""
