@@ -49,14 +49,23 @@ KEYS_3D = ("surface", "length", "N1", "ends", "a_end", "b_end", "bulge", "tau_ax
            "surface_x", "surface_y", "surface_z")
 # valid interval (lo, hi, lo_open, hi_open, unit) of every float field
 _POS, _NU, _ANY = (0, INF, True, True), (-1, 0.5, True, True), (-INF, INF, True, True)
+#: lengths from a nanometre to a thousand kilometres (a continuum and double precision)
+_LEN = (1e-9, 1e9, False, False)
 _FLOAT_RANGES = {
-    "a": (*_POS, "m"), "b": (*_POS, "m"), "L": (*_POS, "m"), "E_bar": (*_POS, "Pa"),
-    "nu_bar": (*_NU, ""), "E": (*_POS, "Pa"), "nu": (*_NU, ""), "h": (*_POS, "m"),
-    "nu_F": (*_POS, ""), "tau_0": (*_ANY, "N/m^2"), "tau_max": (*_ANY, "N/m^2"),
-    "f0_3": (-INF, 0, True, False, "N/m^3"), "epsilon": (*_POS, "m"),
-    "condition_1_tol": (*_POS, ""), "length": (*_POS, "m"), "bulge": (-1, INF, True, True, ""),
+    "a": (*_LEN, "m"), "b": (*_LEN, "m"), "L": (*_LEN, "m"), "E_bar": (*_POS, "Pa"),
+    "nu_bar": (*_NU, ""), "E": (*_POS, "Pa"), "nu": (*_NU, ""), "h": (*_LEN, "m"),
+    "nu_F": (1e-6, 1e6, False, False, ""), "tau_0": (*_ANY, "N/m^2"),
+    "tau_max": (*_ANY, "N/m^2"),
+    "f0_3": (-INF, 0, True, False, "N/m^3"), "epsilon": (1e-14, 1e-1, False, False, "m"),
+    "condition_1_tol": (*_POS, ""), "length": (*_LEN, "m"), "bulge": (-1, INF, True, True, ""),
     "tau_axial": (*_ANY, "N/m^2"),
 }
+#: the ratios the normalised solve keeps (:mod:`shellfriction.scaling`): the body's modulus
+#: within 1e-6 .. 1e6 of the foundation's (beyond, one body's stiffness is lost in the other's
+#: rounding), and the loads below 1e3 times the foundation's modulus (strains above 1000 are
+#: outside linear elasticity and overflow the rescaled displacements)
+MODULUS_RATIO = (1e-6, 1e6)
+MAX_LOAD_RATIO = 1e3
 #: float fields that may also be None (meaning "the same as another key")
 _OPTIONAL_FLOATS = {"a_end": ((*_POS, "m"), "a"), "b_end": ((*_POS, "m"), "b")}
 _INT_RANGES = {"N2": (5, 20001), "N3": (3, 20001), "N3_body": (3, 2001), "dim": (2, 3),
@@ -152,7 +161,25 @@ class Case:
                                          "'formula'")
             object.__setattr__(self, k, v)
         self._check_dimension()
+        self._check_ratios()
         self._check_geometry()
+
+    def _check_ratios(self):
+        lo, hi = MODULUS_RATIO
+        r = self.E / self.E_bar
+        if not lo <= r <= hi:
+            raise ParameterError("E", self.E, f"[{lo * self.E_bar:g}, {hi * self.E_bar:g}] Pa for "
+                                 f"E_bar = {self.E_bar:g} Pa", f"E/E_bar = {r:.3g} must lie in "
+                                 f"[{lo:g}, {hi:g}]: beyond it one body's stiffness is lost in "
+                                 "the other's rounding")
+        for k in ("tau_0", "tau_max", "tau_axial", "f0_3"):
+            v = abs(getattr(self, k)) * (self.h if k == "f0_3" else 1.0)
+            if v > MAX_LOAD_RATIO * self.E_bar:
+                bound = MAX_LOAD_RATIO * self.E_bar / (self.h if k == "f0_3" else 1.0)
+                unit = "N/m^3" if k == "f0_3" else "N/m^2"
+                raise ParameterError(k, getattr(self, k), f"[-{bound:g}, {bound:g}] {unit} for "
+                                     f"E_bar = {self.E_bar:g} Pa", "loads above 1000 times the "
+                                     "foundation's modulus strain it beyond linear elasticity")
 
     def _check_dimension(self):
         if self.dim == 2:

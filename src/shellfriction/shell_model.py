@@ -22,6 +22,9 @@ cone backend (:func:`shellfriction.solvers.cone.solve_cone`: the polyhedral acti
 the plane, semismooth Newton on the SOC in 3D), and one more solve recovers the field. The KKT
 residuals are recomputed on the full problem.
 
+The case is solved in normalised units (:mod:`shellfriction.scaling`: Ē = 1 and the largest
+load 1) and the result scaled back, so that extreme moduli or loads cannot overflow.
+
 Contact states come from the solution: bonded (z strictly inside the cone), limiting equilibrium
 (on the cone's boundary) or apex (u = 0 at the node: where the bonded solution would lift off,
 Hypothesis 1 holds the shell at rest). The multipliers are the friction set's reactions on the
@@ -45,6 +48,7 @@ from .errors import ConvergenceError
 from .friction import DisplacementCone
 from .mesh import StructuredGrid
 from .results import Result, SolverInfo
+from .scaling import normalised, rescale
 from .shell import KoiterShell
 from .solvers.cone import ConeProblem, solve_cone
 from .solvers.linear import factorize, grid_structure
@@ -164,6 +168,8 @@ def solve(case, *, linear_solver: str | None = None, cone_backend: str = "auto")
     :func:`shellfriction.solvers.cone.solve_cone` ("auto": the polyhedral active set in the
     plane, semismooth Newton in 3D; "clarabel" for cross-checks)."""
     t0 = time.perf_counter()
+    original = case
+    case, scales = normalised(case)
     S = assemble(case)
     t_asm = time.perf_counter() - t0
     backend = linear_solver or getattr(case, "linear_solver", None) or "auto"
@@ -195,7 +201,7 @@ def solve(case, *, linear_solver: str | None = None, cone_backend: str = "auto")
                       timings=dict(assembly=t_asm, factorisation=t_fact, cone=t_cone,
                                    total=time.perf_counter() - t0),
                       n_factorisations=1, n_solves=int(F.n_solves), linear_solver=F.backend)
-    return _result(case, S, U, Ubonded, cr, react_free, info)
+    return rescale(_result(case, S, U, Ubonded, cr, react_free, info), original, scales)
 
 
 def _result(case, S: ShellSystem, U, Ubonded, cr, react_free, info) -> Result:

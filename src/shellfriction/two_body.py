@@ -36,6 +36,7 @@ from .errors import ConvergenceError
 from .interface import LAWS, build, solve_interface
 from .mesh import StructuredGrid
 from .results import Result, SolverInfo
+from .scaling import normalised, rescale
 from .shell_model import fixed_dofs, foundation_grid
 from . import two_body_sparse as sparse
 from .two_body_sparse import (TwoBodySystem, assemble, bonded_solution, normal_body_force,  # noqa: F401
@@ -152,6 +153,25 @@ def solve(case, *, friction_law: str | None = None, linear_solver: str | None = 
 
         raise ParameterError("friction_law", law, "one of: " + ", ".join(LAWS))
     dim = int(getattr(case, "dim", 2))
+    if options.get("system") is not None or options.get("x0") is not None:
+        # a system (or start) assembled by the caller is in the case's own units
+        return _solve(case, law, dim, linear_solver, condensed, options)
+    original = case
+    case, scales = normalised(case)
+    if options.get("eps_schedule") is not None:                 # lengths, to normalised units
+        options["eps_schedule"] = [float(e) / scales.length for e in options["eps_schedule"]]
+    if options.get("eps0") is not None:
+        options["eps0"] = float(options["eps0"]) / scales.length
+    try:
+        res = _solve(case, law, dim, linear_solver, condensed, options)
+    except ConvergenceError as exc:
+        if exc.result is not None:
+            rescale(exc.result, original, scales)
+        raise
+    return rescale(res, original, scales)
+
+
+def _solve(case, law, dim, linear_solver, condensed, options) -> Result:
     if options or not condensed:
         bad = set(options) - set(SPARSE_OPTIONS)
         if bad:
