@@ -172,3 +172,94 @@ def test_at_reproduces_vertices_and_rejects_outside():
         S.at(2.0, -0.5)
     with pytest.raises(ValueError):
         solve_cartesian_foundation(2.0, 1.6, L, E, NU, zero, pressure, 9, 5, order=3)
+
+
+# ------------------------------------------------------- Taylor-Hood (mixed=True), uniform in nu
+@pytest.fixture(scope="module")
+def incompressible_manufactured():
+    """U = curl ψ + κ W with ψ = 1e-3 w² (sin(0.8y + 0.3z) + 1/2), W = w (cos(y/2 - 0.7z),
+    sin(0.4y) + z/2) (m·Pa), w = r - R + L (U = 0 on the clamped inner circle), κ = 1/λ;
+    p = -div W, σ = -p I + 2μ ε(U), f = -div σ (sympy). At κ = 0 the field is divergence-free:
+    the incompressible limit with the same pressure."""
+    y, z, mu, kap = sp.symbols("y z mu kappa", real=True)
+    w = sp.sqrt(y**2 + z**2) - R + L
+    psi = sp.Rational(1, 1000) * w**2 * (sp.sin(sp.Rational(4, 5) * y + sp.Rational(3, 10) * z)
+                                         + sp.Rational(1, 2))
+    W = w * sp.Matrix([sp.cos(y / 2 - sp.Rational(7, 10) * z), sp.sin(sp.Rational(2, 5) * y) + z / 2])
+    U = sp.Matrix([psi.diff(z), -psi.diff(y)]) + kap * W
+    X = (y, z)
+    p = -(W[0].diff(y) + W[1].diff(z))
+    grad = sp.Matrix(2, 2, lambda i, j: sp.diff(U[i], X[j]))
+    sig = -p * sp.eye(2) + mu * (grad + grad.T)
+    f = [-sum(sp.diff(sig[i, j], X[j]) for j in range(2)) for i in range(2)]
+    args = (y, z, mu, kap)
+    fU, fp, fS, ff = (sp.lambdify(args, e, "numpy") for e in
+                      (list(U), p, [sig[0, 0], sig[0, 1], sig[1, 1]], f))
+
+    def ev(fn, yv, zv, *par):
+        yv, zv = np.broadcast_arrays(np.asarray(yv, float), np.asarray(zv, float))
+        out = fn(yv, zv, *par)
+        if not isinstance(out, (list, tuple)):
+            return np.broadcast_to(out, yv.shape).astype(float)
+        return np.array([np.broadcast_to(c, yv.shape) for c in out], float)
+
+    chart = FoundationChart(Circle(R), L)
+
+    def problem(nu):
+        lam, mu_v = (np.inf if nu == 0.5 else E * nu / ((1 + nu) * (1 - 2 * nu))), E / (2 * (1 + nu))
+        k = 0.0 if np.isinf(lam) else 1.0 / lam
+
+        def traction(yv, zv, n):
+            s00, s01, s11 = ev(fS, yv, zv, mu_v, k)
+            return np.array([s00 * n[0] + s01 * n[1], s01 * n[0] + s11 * n[1]])
+
+        def top(x2):
+            P = chart.X(x2, 0.0 * x2)
+            T, N = chart.frame(x2)
+            return traction(P[0], P[1], N), T, N
+
+        return dict(U=lambda yv, zv: ev(fU, yv, zv, mu_v, k),
+                    p=lambda yv, zv: ev(fp, yv, zv, mu_v, k),
+                    f=lambda yv, zv: ev(ff, yv, zv, mu_v, k), side=traction,
+                    t_T=lambda x2: np.sum(top(x2)[0] * top(x2)[1], axis=0),
+                    t_N=lambda x2: np.sum(top(x2)[0] * top(x2)[2], axis=0))
+
+    def solve(nu, grids):
+        m = problem(nu)
+        hs, eu, ep = [], [], []
+        for n2, n3 in grids:
+            S = solve_cartesian_foundation(R, R, L, E, nu, m["t_T"], m["t_N"], n2, n3,
+                                           order=2, mixed=True, body_force=m["f"],
+                                           side_traction=m["side"])
+            eu.append(np.abs(S.U - m["U"](S.P[0], S.P[1])).max())
+            ep.append(np.abs(S.p - m["p"](S.P[0], S.P[1])).max())
+            hs.append(S.x3[1] - S.x3[0])
+        return np.array(hs), np.array(eu), np.array(ep)
+
+    return solve
+
+
+def test_taylor_hood_converges_uniformly_up_to_the_limit(incompressible_manufactured):
+    """Taylor-Hood Q2-Q1 at ν = 0.3, 0.4999 and 1/2 (the limit, C = 0) on (9, 5), (17, 9),
+    (33, 17) vertices: vertex errors of U at the Q2 rate (measured ≈ 3, asserted ≥ 2.5) and of
+    the continuous pressure at ≥ 1.8, with errors at 0.4999 within 1 % of those at 1/2 and
+    within a factor 1.5 of those at 0.3: no locking."""
+    grids = [(9, 5), (17, 9), (33, 17)]
+    res = {nu: incompressible_manufactured(nu, grids) for nu in (0.3, 0.4999, 0.5)}
+    for nu, (hs, eu, ep) in res.items():
+        print(f"\nTaylor-Hood nu={nu}: U {eu} rates {orders(eu)}; p {ep} rates {orders(ep)}")
+        assert np.all(orders(eu) >= 2.5) and np.all(orders(ep) >= 1.8)
+    assert np.allclose(res[0.4999][1], res[0.5][1], rtol=1e-2)
+    assert np.allclose(res[0.4999][2], res[0.5][2], rtol=1e-2)
+    assert np.all(res[0.4999][1] < 1.5 * res[0.3][1]) and np.all(res[0.4999][2] < 1.5 * res[0.3][2])
+
+
+def test_mixed_flag_arguments():
+    with pytest.raises(ValueError, match="order=2"):
+        solve_cartesian_foundation(2.0, 1.6, L, E, 0.3, zero, pressure, 9, 5, order=1, mixed=True)
+    with pytest.raises(ValueError, match="nu_bar"):
+        solve_cartesian_foundation(2.0, 1.6, L, E, 0.5, zero, pressure, 9, 5)
+    S = solve_cartesian_foundation(2.0, 1.6, L, E, 0.5, zero, pressure, 9, 5, mixed=True)
+    assert S.p.shape == (9, 5) and np.all(np.isfinite(S.p))
+    # the pressure pushes down: compression (p > 0) under the loaded curve
+    assert S.p[4, -1] > 0

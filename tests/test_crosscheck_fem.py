@@ -32,6 +32,8 @@ What limits the rates (measured, E = 1000, ν = 0.25, L = 1):
   solution, small against the gaps above.
 """
 
+import warnings
+
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spl
@@ -41,6 +43,7 @@ from helpers import plane_chart as FoundationChart
 from helpers import plane_grid as Grid
 from shellfriction.elasticity import ElasticBody, lame
 from shellfriction.geometry import HALF_PI, Ellipse
+from shellfriction.mixed import LockingWarning
 from shellfriction.verification.cartesian_fem import solve_cartesian_foundation
 
 E_BAR, NU_BAR, L = 1000.0, 0.25, 1.0
@@ -200,3 +203,77 @@ def test_q1_twins_agree(study):
     print("\n" + msg)
     assert np.all(np.diff(gaps) < 0) and p >= 1.6, msg
     assert gaps[-1] < 5e-3, msg
+
+
+# ------------------------------------------------ the locking-free element against Taylor-Hood
+def locking_study(a, b, load, nu, grids, ref_grid):
+    """Gaps (relative, as above) of the curvilinear q2p1 and q1 solutions to the Cartesian
+    Taylor-Hood twin (an independent locking-free element, ``mixed=True``) on shared vertices."""
+    t_T, t_N, _ = LOADS[load]
+    ref = solve_cartesian_foundation(a, b, L, E_BAR, nu, t_T, t_N, *ref_grid, order=2, mixed=True)
+    ref_norm = np.hypot(*ref.U)
+    out = {}
+    for element in ("q2p1", "q1"):
+        hs, top, far, all_ = [], [], [], []
+        for N2, N3 in grids:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", LockingWarning)
+                body = ElasticBody(FoundationChart(Ellipse(a, b), L), Grid(N2, N3, -L, 0.0),
+                                   *lame(E_BAR, nu), element=element)
+            g = body.grid
+            free = np.setdiff1d(np.arange(body.n_dofs), np.concatenate(
+                [g.dofs(g.layer(0), 0), g.dofs(g.layer(0), 1)]))
+            U = np.zeros(body.n_dofs)
+            U[free] = spl.splu(body.K[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A"
+                               ).solve(body.top_load(t_T, t_N)[free])
+            k2, k3 = (ref_grid[0] - 1) // (N2 - 1), (ref_grid[1] - 1) // (N3 - 1)
+            P = body.positions()
+            assert np.allclose(P, ref.P[:, ::k2, ::k3], rtol=0, atol=1e-12), "vertices not shared"
+            d = np.hypot(*(body.cartesian(U) - ref.U[:, ::k2, ::k3]))
+            r = ref_norm[::k2, ::k3]
+            mask = np.ones(d.shape, bool)
+            for s in (-1.0, 1.0):
+                C = body.chart.X(np.array(s * HALF_PI), np.array(-L))
+                mask &= np.hypot(P[0] - C[0], P[1] - C[1]) > CORNER_RADIUS
+            hs.append(g.dx3)
+            top.append(rel_gap(d[:, -1], r[:, -1]))
+            far.append(rel_gap(d, r, mask))
+            all_.append(rel_gap(d, r))
+        out[element] = dict(hs=hs, top=np.array(top), far=np.array(far), all=np.array(all_))
+    return out
+
+
+def check_locking_study(res, label, final_top, final_all):
+    q, q1 = res["q2p1"], res["q1"]
+    for key in ("top", "far", "all"):
+        print(f"\n{label} [{key}]: q2p1 gaps {np.array2string(100 * q[key], precision=3)} %, "
+              f"order {observed_order(q['hs'], q[key]):.2f}; q1 "
+              f"{np.array2string(100 * q1[key], precision=1)} %")
+        assert np.all(np.diff(q[key]) < 0), key
+    # the clamped-free corners carry r^0.595 at nu -> 1/2 (root of sin^2(l pi/2) + l^2 = 1):
+    # pollution rate 2 x 0.595 = 1.19 on the contact curve and away from the corners
+    assert observed_order(q["hs"], q["top"]) >= 1.0 and observed_order(q["hs"], q["far"]) >= 1.0
+    assert q["top"][-1] < final_top and q["far"][-1] < final_top and q["all"][-1] < final_all
+    assert np.all(q1["top"] > 20 * q["top"]), "q1 was expected to lock at this nu"
+
+
+def test_q2p1_agrees_with_the_taylor_hood_twin_near_incompressibility():
+    """ν̄ = 0.4999, b = 3, uniform pressure: the curvilinear q2p1 on (17, 9), (33, 17),
+    (49, 25) against Taylor-Hood on (97, 49). Measured gaps: contact curve 1.2, 0.60, 0.35 %
+    (order 1.1, the pollution rate of the corner singularity), away from the corners 2.5,
+    0.86, 0.68 % (order 1.2; the last includes the reference's own error, one refinement
+    finer), all vertices 3.8, 2.4, 1.8 % (the singular corners); q1 is 47 - 71 % off on the
+    contact curve (locked: 59 - 135 times the q2p1 gap)."""
+    res = locking_study(2.0, 3.0, "pressure", 0.4999, [(17, 9), (33, 17), (49, 25)], (97, 49))
+    check_locking_study(res, "b=3 pressure nu=0.4999", 0.01, 0.03)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("b, load", [(3.0, "pressure"), (2.0, "shear")])
+def test_q2p1_agrees_with_the_taylor_hood_twin_on_finer_grids(b, load):
+    """As above on (17, 9), (33, 17), (65, 33) against (129, 65). Measured: b = 3 pressure:
+    contact curve 1.23, 0.63, 0.25 %, all vertices 3.8, 2.5, 1.5 %; a = b = 2 shear: 0.77,
+    0.23, 0.07 % and 1.1, 0.67, 0.41 %; q1 43 - 71 % and 19 - 58 % off on the contact curve
+    (59 - 260 times the q2p1 gap)."""
+    res = locking_study(2.0, b, load, 0.4999, [(17, 9), (33, 17), (65, 33)], (129, 65))
+    check_locking_study(res, f"b={b:g} {load} nu=0.4999", 0.005, 0.02)

@@ -28,7 +28,7 @@ locking-free element, valid up to ν = 1/2 inclusive): isoparametric Q2 displace
     [ A   Bᵀ ] [U]   [F]      A = ∫ 2μ ε(U):ε(V),  B = -∫ q div U,  C = ∫ p q / λ
     [ B  -C  ] [p] = [0],     (C = 0 at ν = 1/2: the incompressible limit),
 
-solved by SuperLU. Nothing is condensed; it shares neither the element, nor the components,
+solved by SuperLU (ordering MMD_ATA). Nothing is condensed; it shares neither the element, nor the components,
 nor the pressure space with the package's curvilinear Q2-P1disc.
 """
 
@@ -284,7 +284,9 @@ def solve_cartesian_foundation(a, b, L, E_bar, nu_bar, t_T, t_N, n2, n3, *, orde
         Ftot = np.concatenate([F, np.zeros(pbasis.N)])
     A, rhs, x, I = condense(K, Ftot, D=D)
     x = x.copy()
-    x[I] = spsolve(A.tocsc(), rhs, permc_spec="MMD_AT_PLUS_A")  # SuperLU
+    # SuperLU; the saddle-point matrix (zero or tiny pressure block) fills in 4-7 times less
+    # with the ordering of AᵀA (measured at 129 x 65: 5.3e7 against 3.6e8 nonzeros)
+    x[I] = spsolve(A.tocsc(), rhs, permc_spec="MMD_ATA" if mixed else "MMD_AT_PLUS_A")
     u = x[:basis.N]
     pdofs = x[basis.N:] if mixed else None
     return CartesianSolution(x2, x3, basis, u, order, F, pbasis, pdofs)
