@@ -134,3 +134,86 @@ def test_rigid_motions_on_a_doubly_curved_shell_cost_no_energy_in_the_limit():
         eb.append(np.abs(rho).max())
     assert observed_order(hs, em) >= 1.8, em
     assert observed_order(hs, eb) >= 1.8, eb
+
+
+# ------------------------------------------------------------------ the shell variants
+def test_mid_surface_shell_strains_its_mid_surface_by_the_kirchhoff_love_offset():
+    """Pure bending of a flat plate, u³ = ½k(x¹)²: the mid-surface h/2 above the contact surface
+    is compressed, ε₁₁(η) = -(h/2)k (the offset η = u + (h/2)δN, δN = -∂₁u³ e₁), while the
+    contact surface is not strained (checked on the cells away from the x¹ edges, where this
+    field breaks the end condition ∂_n u³ = 0). For a field that keeps the end condition the
+    two energies ½h B(ε - ½hρ)² + (h³/24)Bρ² (mid) and (h³/6)Bρ² (lower) agree in the limit
+    (h³/4 + h³/12 = h³/3 on a flat plate, where ε(u) = 0): their gap falls at second order."""
+    c = FlatPlate()
+    h, k = 0.1, 0.3
+    g = face_grid(c, (9, 7))
+    lo = KoiterShell(SurfaceChart(c), g, 8000.0, 0.0, h)
+    mid = KoiterShell(SurfaceChart(c), g, 8000.0, 0.0, h, surface="mid")
+    x1 = g.points()[0]
+    w = np.concatenate([np.zeros(2 * g.n_nodes), 0.5 * k * x1**2])
+    ne1, ne2 = 8, 6
+    e_lo = (lo.membrane_strain @ w).reshape(2, 2, ne1, ne2, 2)
+    e_mid = (mid.membrane_strain @ w).reshape(2, 2, ne1, ne2, 2)
+    assert np.abs(e_lo).max() < 1e-13
+    np.testing.assert_allclose(e_mid[0, 0][1:-1], -0.5 * h * k, rtol=1e-12)
+    assert np.abs(e_mid[1, 1]).max() < 1e-13 and np.abs(e_mid[0, 1]).max() < 1e-13
+    gaps, hs = [], []
+    for n in (9, 17, 33):
+        g = face_grid(c, (n, n))
+        x1 = g.points()[0]
+        w = np.concatenate([np.zeros(2 * g.n_nodes), 0.5 * k * (x1**2 - 0.5 * x1**4)])
+        J = [0.5 * w @ KoiterShell(SurfaceChart(c), g, 8000.0, 0.0, h, surface=sf).K @ w
+             for sf in ("lower", "mid")]
+        gaps.append(abs(J[1] - J[0]) / J[0])
+        hs.append(g.spacing[0])
+    assert observed_order(hs, gaps) >= 1.8, gaps
+
+
+def test_variants_are_symmetric_positive_semidefinite_and_differ():
+    c = Limb(2.0, 2.5, 3.0, bulge=0.1)
+    g = face_grid(c, (7, 13))
+    Ks = {}
+    for surface in ("lower", "mid"):
+        for bending in (True, False):
+            S = KoiterShell(SurfaceChart(c), g, 8000.0, 0.25, 0.1, surface=surface,
+                            bending=bending)
+            K = S.K.toarray()
+            assert np.abs(K - K.T).max() <= 1e-13 * np.abs(K).max()
+            assert np.linalg.eigvalsh(K).min() > -1e-12 * np.abs(K).max()
+            Ks[surface, bending] = K
+    assert np.abs(Ks["lower", True] - Ks["mid", True]).max() > 1e-3 * np.abs(Ks["lower", True]).max()
+    # a membrane has no bending energy and no offset: the same for both surfaces
+    np.testing.assert_array_equal(Ks["lower", False], Ks["mid", False])
+    with pytest.raises(Exception, match="shell_surface"):
+        KoiterShell(SurfaceChart(c), g, 8000.0, 0.25, 0.1, surface="top")
+
+
+def test_mid_surface_edge_traction_acts_on_the_mid_surface():
+    """In the plane: the mid-surface's tangential displacement at an end is φ(1 + hκ/2)u², so the
+    end traction's work there is h τ φ (1 + hκ/2) u² (the offset of the contact point)."""
+    surf = CrossSection(Ellipse(2.0, 2.5))
+    g = face_grid(surf, (21,))
+    h = 0.125
+    lo = KoiterShell(SurfaceChart(surf), g, 8000.0, 0.25, h).load(1.0, 2.0)
+    mid = KoiterShell(SurfaceChart(surf), g, 8000.0, 0.25, h, surface="mid").load(1.0, 2.0)
+    ph, _, ka, _, _ = ellipse_curve(2.0, 2.5, g.x2)
+    assert mid[0] == pytest.approx(lo[0] * (1 + 0.5 * h * ka[0]), rel=1e-12)
+    assert mid[20] == pytest.approx(lo[20] * (1 + 0.5 * h * ka[-1]), rel=1e-12)
+
+
+def test_variants_in_model_a_change_the_answer_and_reduce_to_the_plane():
+    from shellfriction import Case
+    from shellfriction import shell_model
+
+    base = Case(N2=41, N3=11)
+    out = {}
+    for kw in (dict(), dict(shell_surface="mid"), dict(bending="off")):
+        r = shell_model.solve(base.replace(**kw))
+        assert r.solver.status == "converged"
+        out[tuple(kw.values())] = r
+        r3 = shell_model.solve(base.replace(dim=3, N1=5, ends="symmetric", **kw))
+        np.testing.assert_allclose(r3.u[1:], np.repeat(r.u[:, None], 5, axis=1), rtol=0,
+                                   atol=1e-10 * np.abs(r.u).max())
+    m0 = np.abs(out[()].contact["u2"]).max()
+    for key in (("mid",), ("off",)):
+        assert abs(np.abs(out[key].contact["u2"]).max() - m0) > 1e-4 * m0, key

@@ -123,6 +123,9 @@ class Case:
     # --- solver settings
     linear_solver: str = "auto"  # -, sparse backend: auto (stated rule), superlu, multifrontal, ...
     friction_law: str = "kikuchi-oden"  # -, Model B: kikuchi-oden (the paper's) or coulomb (exact)
+    # --- Model A's shell
+    shell_surface: str = "lower"  # -, the contact surface is the shell's lower (the paper's) or mid surface
+    bending: str = "on"         # -, on: Koiter shell; off: the shell-membrane (no bending energy)
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -148,6 +151,10 @@ class Case:
                     raise ParameterError(k, v, "one of: " + ", ".join(SURFACE_KINDS))
                 if k == "ends" and v not in END_KINDS:
                     raise ParameterError(k, v, "one of: " + ", ".join(END_KINDS))
+                if k == "shell_surface" and v not in ("lower", "mid"):
+                    raise ParameterError(k, v, "one of: lower, mid")
+                if k == "bending" and v not in ("on", "off"):
+                    raise ParameterError(k, v, "one of: on, off")
                 if k == "friction_law" and v not in FRICTION_LAWS:
                     raise ParameterError(k, v, "one of: " + ", ".join(FRICTION_LAWS))
                 if k == "linear_solver" and v != "auto" and v not in available_backends():
@@ -327,12 +334,12 @@ KEYS = tuple(f.name for f in dataclasses.fields(Case))
 FLOAT_KEYS = tuple(k for k in KEYS if k in _FLOAT_RANGES)
 INT_KEYS = tuple(k for k in KEYS if k in _INT_RANGES)
 STR_KEYS = ("profile", "profile_y", "profile_z", "surface", "ends", "surface_x", "surface_y",
-            "surface_z", "linear_solver", "friction_law")
+            "surface_z", "linear_solver", "friction_law", "shell_surface", "bending")
 UNITS = ({k: r[4] for k, r in _FLOAT_RANGES.items()} | {k: "" for k in INT_KEYS}
          | {k: r[0][4] for k, r in _OPTIONAL_FLOATS.items()}
          | {"surface_x": "m", "surface_y": "m", "surface_z": "m"})
 GROUPS = {"geometry": ("a", "b", "L", "condition_1_tol"), "foundation": ("E_bar", "nu_bar"),
-          "body": ("E", "nu", "h"), "friction": ("nu_F", "epsilon"),
+          "body": ("E", "nu", "h", "shell_surface", "bending"), "friction": ("nu_F", "epsilon"),
           "loads": ("tau_0", "tau_max", "f0_3", "tau_axial"),
           "grid": ("N2", "N3", "N3_body", "N1"),
           "three_d": ("dim", "surface", "length", "ends", "a_end", "b_end", "bulge",

@@ -35,6 +35,7 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
+from .errors import ParameterError
 from .mesh import diff_matrix, neumann_first, neumann_second, trapezoid_weights
 
 
@@ -42,6 +43,9 @@ def shell_modulus(E: float, nu: float) -> float:
     """Λ = 4μ(λ+μ)/(λ+2μ) = E/(1-ν²) from the shell's Lamé parameters (Pa)."""
     lam, mu = E * nu / ((1 + nu) * (1 - 2 * nu)), 0.5 * E / (1 + nu)
     return 4 * mu * (lam + mu) / (lam + 2 * mu)
+
+
+SHELL_SURFACES = ("lower", "mid")
 
 
 def membrane_rule(names) -> list:
@@ -80,11 +84,15 @@ class KoiterShell:
     the shell-membrane without the ρ term).
     """
 
-    def __init__(self, surface_chart, grid, E: float, nu: float, h: float, *, bending=True):
+    def __init__(self, surface_chart, grid, E: float, nu: float, h: float, *, bending=True,
+                 surface: str = "lower"):
         self.chart, self.grid = surface_chart, grid
         self.m = grid.dim
         self.E, self.nu, self.h = float(E), float(nu), float(h)
         self.bending_on = bool(bending)
+        if surface not in SHELL_SURFACES:
+            raise ParameterError("shell_surface", surface, "one of: " + ", ".join(SHELL_SURFACES))
+        self.surface = surface
         lam, mu = E * nu / ((1 + nu) * (1 - 2 * nu)), 0.5 * E / (1 + nu)
         self.lam_s, self.mu = 2 * lam * mu / (lam + 2 * mu), mu        # B = λ* aa + μ(aa + aa)
 
@@ -145,6 +153,7 @@ class KoiterShell:
         S = self.chart.at(pts.reshape(m, -1))
         ne, nq = cells.shape[0], len(qidx)
         self._mpoints = (S, ne, nq)
+        self._minterp = (cells, Nq)
         a = S.a.reshape(m, m, ne, nq)
         Glow = np.einsum("bgen,gacen->bacen", a, S.Gamma.reshape(m, m, m, ne, nq))  # Γ_{β,αc}
         bq = S.b.reshape(m, m, ne, nq)
@@ -219,14 +228,44 @@ class KoiterShell:
     @cached_property
     def _bending_weights(self) -> sp.csr_matrix:
         S = self.nodal
-        wts = self.h**3 / 3.0 * S.sqrt_a * self.grid.weights().ravel()
+        c = 1.0 / 3.0 if self.surface == "lower" else 1.0 / 12.0
+        wts = c * self.h**3 * S.sqrt_a * self.grid.weights().ravel()
         return self._blockdiag(self._Bform(S.ainv, wts))
 
     # ------------------------------------------------------------------ energy and loads
     @cached_property
-    def K(self) -> sp.csr_matrix:
-        """n_dofs × n_dofs stiffness of J_S (symmetric positive semi-definite)."""
+    def to_membrane_points(self) -> sp.csr_matrix:
+        """Multilinear interpolation of nodal tensors (m² · n_nodes) to the membrane points
+        (m² · n_points), the same (αβ)-major row order."""
+        self.membrane
+        cells, Nq = self._minterp
+        ne, nc = cells.shape
+        nq = Nq.shape[0]
+        rows = np.repeat(np.arange(ne * nq), nc)
+        cols = np.repeat(cells, nq, axis=0).ravel()
+        vals = np.tile(Nq, (ne, 1)).ravel()
+        I = sp.csr_matrix((vals, (rows, cols)), shape=(ne * nq, self.n_nodes))
+        return sp.kron(sp.identity(self.m * self.m), I, format="csr")
+
+    @cached_property
+    def membrane_strain(self) -> sp.csr_matrix:
+        """The strain the membrane energy sees at the membrane points: ε_αβ of the contact
+        surface (``surface="lower"``, the paper's), or of the mid-surface h/2 above it
+        (``"mid"``): the Kirchhoff–Love offset η = u + (h/2) δN of the contact displacement
+        strains it by ε(η) = ε(u) - (h/2) ρ(u) to first order in hH (Condition 1), with ρ
+        interpolated from the nodes; a pure membrane (``bending=False``) has no offset."""
         M = self.membrane
+        if self.surface == "mid" and self.bending_on:
+            M = M - 0.5 * self.h * (self.to_membrane_points @ self.bending)
+        return sp.csr_matrix(M)
+
+    @cached_property
+    def K(self) -> sp.csr_matrix:
+        """n_dofs × n_dofs stiffness of J_S (symmetric positive semi-definite):
+        lower (the paper's J): ½h Bεε + ⅓h³·½ Bρρ; mid: ½h B(ε - ½hρ)(ε - ½hρ) + (h³/12)·½ Bρρ,
+        i.e. the lower-surface energy with the membrane–bending coupling -½h² Bερ that the
+        paper's J omits (the bending terms agree: h³/4 + h³/12 = h³/3)."""
+        M = self.membrane_strain
         K = M.T @ self._membrane_weights @ M
         if self.bending_on:
             R = self.bending
@@ -256,19 +295,39 @@ class KoiterShell:
         ``axial_edges``: the free ends of a 3D shell), and a uniform normal body force f₀³ (N/m³,
         ≤ 0) on u³. Length n_dofs."""
         g, m, nn = self.grid, self.m, self.n_nodes
-        S = self.nodal
         f = np.zeros(self.n_dofs)
         a2 = g.names.index("x2")
         for side, tau in ((0, -float(tau_0)), (1, float(tau_max))):
-            nodes, w = self.edge_weights(a2, side)
-            f[a2 * nn + nodes] += self.h * tau * w / np.sqrt(S.ainv[a2, a2, nodes])
+            self._edge_load(f, a2, side, tau)
         if m == 2 and axial_edges and tau_axial != 0.0:
             a1 = g.names.index("x1")
             for side, tau in ((0, -float(tau_axial)), (1, float(tau_axial))):
-                nodes, w = self.edge_weights(a1, side)
-                f[a1 * nn + nodes] += self.h * tau * w / np.sqrt(S.ainv[a1, a1, nodes])
-        f[m * nn:] += self.h * float(f0_3) * S.sqrt_a * g.weights().ravel()
+                self._edge_load(f, a1, side, tau)
+        f[m * nn:] += self.h * float(f0_3) * self.nodal.sqrt_a * g.weights().ravel()
         return f
+
+    def _edge_load(self, f, axis: int, side: int, tau: float):
+        """Add the work h τ u·ν of an edge traction along the outward conormal ν (``tau`` signed:
+        the outward direction is ν at side 1, -ν at side 0). For the mid-surface shell the
+        traction acts on the mid-surface: η·ν = u·ν + (h/2) δN·ν with the rotation
+        δN·ν = -(∂_α u³ + b_αβ u^β) a^{αe}/√a^{ee} (e the edge's normal axis)."""
+        g, m, nn = self.grid, self.m, self.n_nodes
+        S = self.nodal
+        nodes, w = self.edge_weights(axis, side)
+        c = self.h * tau * w / np.sqrt(S.ainv[axis, axis, nodes])
+        f[axis * nn + nodes] += c                                   # u·ν = ±u^e/√a^{ee}
+        if self.surface != "mid" or not self.bending_on:
+            return
+        off = -0.5 * self.h * c                                     # (h/2) δN·ν terms
+        for be in range(m):
+            f[be * nn + nodes] += off * np.einsum("an,an->n", S.b[:, be][:, nodes],
+                                                  S.ainv[:, axis][:, nodes])
+        for al in range(m):
+            if al == axis:
+                continue                                            # ∂_ν u³ = 0 on the edge
+            D = g.kron_along(al, diff_matrix(g.shape[al], g.spacing[al], 1))[nodes]
+            np.add.at(f, m * nn + D.indices, np.repeat(off * S.ainv[al, axis, nodes],
+                                                       np.diff(D.indptr)) * D.data)
 
     def strains(self, w) -> dict:
         """Covariant membrane strains at the membrane points ((m, m, n_points)) and changes of

@@ -138,7 +138,9 @@ def assemble(case) -> ShellSystem:
     d = grid.dim
     body = ElasticBody(chart, grid, *lame(case.E_bar, case.nu_bar))
     face = grid.face("top")
-    shell = KoiterShell(chart.surface_chart, face.grid, case.E, case.nu, case.h)
+    shell = KoiterShell(chart.surface_chart, face.grid, case.E, case.nu, case.h,
+                        bending=getattr(case, "bending", "on") == "on",
+                        surface=getattr(case, "shell_surface", "lower"))
     nn = grid.n_nodes
     top = np.concatenate([face.nodes + k * nn for k in range(d)])
     P = sp.csr_matrix((np.ones(top.size), (np.arange(top.size), top)), shape=(top.size, d * nn))
