@@ -43,7 +43,7 @@ from helpers import plane_chart as FoundationChart
 from helpers import plane_grid as Grid
 from shellfriction.elasticity import ElasticBody, lame
 from shellfriction.geometry import HALF_PI, Ellipse
-from shellfriction.mixed import LockingWarning
+from shellfriction.locking import LockingWarning
 from shellfriction.verification.cartesian_fem import solve_cartesian_foundation
 
 E_BAR, NU_BAR, L = 1000.0, 0.25, 1.0

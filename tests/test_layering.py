@@ -51,7 +51,7 @@ GROUP_OF_MODULE = {
     "expr": "expr",
     "geometry": "geometry", "surfaces": "geometry", "chart": "geometry",
     "mesh": "grid",
-    "elasticity": "materials", "mixed": "materials", "shell": "materials", "friction": "materials",
+    "elasticity": "materials", "mixed": "materials", "locking": "materials", "shell": "materials", "friction": "materials",
     "shell_model": "models", "two_body": "models", "resources": "models",
     "two_body_sparse": "models", "interface": "models", "scaling": "models",
     "compare": "compare",

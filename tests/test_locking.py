@@ -24,8 +24,9 @@ from shellfriction.elasticity import ElasticBody, lame
 from shellfriction.errors import ParameterError
 from shellfriction.geometry import Circle, Ellipse
 from shellfriction.mesh import StructuredGrid
-from shellfriction.mixed import (LockingWarning, Q1_REFUSED_NU, Q1_TRUSTED_NU,
-                                 Q2P1_MIN_ONE_MINUS_2NU, check_grid, trust)
+from shellfriction.locking import (LockingWarning, Q1_REFUSED_NU, Q1_TRUSTED_NU,
+                                   Q2P1_MIN_ONE_MINUS_2NU, check_grid, q1_locking_estimate,
+                                   trust)
 from shellfriction.solvers.linear import factorize, grid_structure
 from shellfriction.surfaces import Extruded
 
@@ -391,17 +392,28 @@ def test_q2p1_reaction_traction_on_the_contact_face_converges():
 
 # ============================================================== the trust rule
 def test_trust_rule_names_the_parameter_and_the_element_to_choose():
-    assert trust(0.3, "q1").ok and trust(Q1_TRUSTED_NU, "q1").ok
+    assert trust(0.3, "q1").ok and trust(Q1_TRUSTED_NU, "q1", n_thickness=5).ok
+    # without a grid: warn up to 0.49, refuse above
     w = trust(0.47, "q1", "nu_bar")
     assert w.level == "warn" and "nu_bar = 0.47" in w.message and "q2p1" in w.message
     r = trust(0.499, "q1", "nu")
     assert r.level == "refuse" and "nu = 0.499" in r.message and "q2p1" in r.message
     assert trust(np.nextafter(Q1_REFUSED_NU, 1.0), "q1").level == "refuse"
+    # with a grid: the fitted estimate (paper case, measured 1.19 %, 0.52 %, 5.4 %, 0.97 %)
+    assert trust(0.49, "q1", n_thickness=33).level == "warn"
+    assert trust(0.49, "q1", n_thickness=65).level == "ok"
+    r = trust(0.499, "q1", "nu", n_thickness=9, n_key="N3_body")
+    assert r.level == "refuse" and "N3_body = 9" in r.message and "q2p1" in r.message
+    assert trust(0.499, "q1", n_thickness=33).level == "refuse"
+    assert trust(0.499, "q1", n_thickness=129).level == "warn"
+    for nu, n, measured in ((0.45, 17, 0.0081), (0.49, 33, 0.0119), (0.499, 65, 0.0225),
+                            (0.4999, 129, 0.0403)):
+        assert abs(q1_locking_estimate(nu, n) / measured - 1) < 0.1
     for nu in (0.3, 0.4999, 0.4999999):
         assert trust(nu, "q2p1").ok
     bad = trust(0.5 - 1e-9, "q2p1")
     assert bad.level == "refuse" and "nu_bar" in bad.message
-    assert trust(0.5 - 0.6 * Q2P1_MIN_ONE_MINUS_2NU, "q2p1").ok
+    assert trust(0.5 - 0.5 * Q2P1_MIN_ONE_MINUS_2NU, "q2p1").ok
     with pytest.raises(ParameterError, match="element"):
         trust(0.3, "p2")
 
@@ -409,12 +421,13 @@ def test_trust_rule_names_the_parameter_and_the_element_to_choose():
 def test_elastic_body_warns_where_q1_locks_and_not_for_q2p1():
     chart = FoundationChart(Ellipse(A, B_), L)
     g = Grid(9, 5, -L, 0.0)
-    with pytest.warns(LockingWarning, match="nu = 0.499.*q2p1"):
+    with pytest.warns(LockingWarning, match="nu = 0.499 with element 'q1' and N3 = 5.*q2p1"):
         ElasticBody(chart, g, *lame(E_MOD, 0.499))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         ElasticBody(chart, g, *lame(E_MOD, 0.4999999), element="q2p1")
-        ElasticBody(chart, g, *lame(E_MOD, 0.3))
+        ElasticBody(chart, g, *lame(E_MOD, 0.45))
+        ElasticBody(chart, Grid(9, 65, -L, 0.0), *lame(E_MOD, 0.49))
 
 
 # ============================================================== the paper's case (slow)

@@ -37,7 +37,8 @@ import scipy.sparse as sp
 from .chart import FoundationChart
 from .errors import ParameterError
 from .mesh import StructuredGrid
-from .mixed import ELEMENTS, MixedQ2P1, warn_if_locking
+from .locking import ELEMENTS, warn_if_locking
+from .mixed import MixedQ2P1
 
 _GAUSS2 = np.array([-1.0, 1.0]) / np.sqrt(3.0)
 #: 2D face aliases kept from the plane code: x² = -π/2 is "left", x² = +π/2 "right"
@@ -74,7 +75,8 @@ class ElasticBody:
     chart : FoundationChart of dimension d = grid.dim; grid : StructuredGrid (x³ last);
     lam, mu : Lamé parameters (Pa); element : "q1" (default) or "q2p1" (locking-free, odd node
     counts, see :mod:`shellfriction.mixed`). An element that locks at ν = λ/(2(λ + μ)) emits a
-    :class:`~shellfriction.mixed.LockingWarning` (:func:`~shellfriction.mixed.trust`)."""
+    :class:`~shellfriction.locking.LockingWarning` (:func:`~shellfriction.locking.trust`, with
+    the grid's last axis as the thickness)."""
 
     chart: FoundationChart
     grid: StructuredGrid
@@ -91,7 +93,7 @@ class ElasticBody:
             raise ParameterError("element", self.element, "one of: " + ", ".join(ELEMENTS))
         if self.element == "q2p1":
             self._cache["mixed"] = MixedQ2P1(self.chart, self.grid, self.lam, self.mu)
-        warn_if_locking(self.lam, self.mu, self.element)
+        warn_if_locking(self.lam, self.mu, self.element, self.grid.shape[-1])
 
     @property
     def mixed(self) -> MixedQ2P1 | None:

@@ -1,5 +1,5 @@
 """Locking-free curvilinear elasticity: Q2 displacements with a discontinuous P1 pressure
-(Q2-P1disc), the pressure condensed element by element; and the trust rule of the elements.
+(Q2-P1disc), the pressure condensed element by element.
 
 The energy is the paper's (Theorem 1, first line) split into its shear and volumetric parts,
 
@@ -43,14 +43,12 @@ Quadrature: 3^d Gauss points per macro-cell with the exact metric and Christoffe
 The incompressible limit itself (λ = ∞, not an SPD problem) is available as the saddle-point
 blocks of :meth:`MixedQ2P1.blocks`.
 
-Trust rule (:func:`trust`): which (ν, element, grid) combinations can be trusted; measured on
-the paper's Model A case, see the function's docstring.
+Which (ν, element, grid) combinations can be trusted: :func:`shellfriction.locking.trust`.
 """
 
 from __future__ import annotations
 
 import itertools
-import warnings
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -59,20 +57,11 @@ import scipy.sparse as sp
 
 from .chart import FoundationChart
 from .errors import ParameterError
+from .locking import odd_count_error
 from .mesh import StructuredGrid
 
-#: the elements of :class:`~shellfriction.elasticity.ElasticBody`
-ELEMENTS = {
-    "q1": "bilinear (trilinear) displacements, 2^d Gauss points: locks as nu -> 1/2",
-    "q2p1": "biquadratic (triquadratic) displacements on 3^d-node macro-cells with a "
-            "discontinuous P1 pressure condensed per cell: uniform in nu",
-}
 _G3 = (np.array([-np.sqrt(0.6), 0.0, np.sqrt(0.6)]), np.array([5.0, 8.0, 5.0]) / 9.0)
 _G4 = np.polynomial.legendre.leggauss(4)
-
-
-class LockingWarning(UserWarning):
-    """A displacement element is used at a Poisson ratio where it locks (see :func:`trust`)."""
 
 
 # ====================================================================== reference elements
@@ -114,97 +103,6 @@ def simpson_weights(n: int, h: float) -> np.ndarray:
     w[1::2] = 4.0 * h / 3.0
     w[0] = w[-1] = h / 3.0
     return w
-
-
-# ====================================================================== grid checks
-def odd_count_error(key: str, n, element: str = "q2p1") -> ParameterError | None:
-    """The error for a node count ``n`` (Case key ``key``, e.g. "N2", "N3_body") that the
-    element cannot use, or None. q2p1 needs odd counts >= 3 (macro-cells of 3 nodes per axis)."""
-    if element != "q2p1":
-        return None
-    if isinstance(n, (int, np.integer)) and n >= 3 and n % 2 == 1:
-        return None
-    m = int(n) if isinstance(n, (int, np.integer)) else 3
-    lo, hi = (m - 1, m + 1) if m > 3 else (3, 5)
-    return ParameterError(key, n, "odd integers >= 3 for element 'q2p1'",
-                          f"its biquadratic macro-cells span 3 grid nodes per axis: choose "
-                          f"{key} = {lo} or {hi}, or element = 'q1'")
-
-
-def check_grid(element: str, counts: dict) -> None:
-    """Refuse node counts the element cannot use: ``counts`` maps Case keys (N1, N2, N3,
-    N3_body) to node counts; raises :class:`ParameterError` naming the first bad key."""
-    if element not in ELEMENTS:
-        raise ParameterError("element", element, "one of: " + ", ".join(ELEMENTS))
-    for key, n in counts.items():
-        err = odd_count_error(key, n, element)
-        if err is not None:
-            raise err
-
-
-# ====================================================================== the trust rule
-#: measured limits (see :func:`trust`)
-Q1_TRUSTED_NU = 0.45
-Q1_REFUSED_NU = 0.49
-Q2P1_MIN_ONE_MINUS_2NU = 1e-7
-
-
-@dataclass(frozen=True)
-class Trust:
-    """Verdict of :func:`trust`: ``level`` "ok", "warn" or "refuse" and a one-line message
-    naming the parameter and what to choose instead."""
-
-    level: str
-    message: str
-
-    @property
-    def ok(self) -> bool:
-        return self.level == "ok"
-
-
-def trust(nu: float, element: str, name: str = "nu_bar") -> Trust:
-    """Can a body of Poisson ratio ``nu`` (Case key ``name``: "nu_bar" for the foundation, "nu"
-    for Model B's overlying body) be trusted with ``element``?
-
-    * "q1" locks: its error grows like (λ/μ)·h² once λ/μ ≫ 1 (λ/μ = 2ν/(1 - 2ν)). Measured on
-      the paper's Model A case (max |u²| on the contact row against the converged Q2-P1disc
-      value, grids 65×17 … 257×65): ν̄ = 0.45: 0.3 % … 0.02 % low (trusted, "ok"); 0.49: 1.4 %
-      … 0.1 % ("warn": acceptable only on fine grids); ν̄ ≥ 0.499: 5 % … 24 % and worse, with no
-      sign of it in the result ("refuse" above Q1_REFUSED_NU = 0.49).
-    * "q2p1" is uniform in ν (its error constant at 0.4999 is within a factor 1.1 of that at
-      0.3, tests/test_locking.py); the only limit is rounding in the condensed matrix, whose
-      volumetric part is λ/μ times the shear part: up to 1 - 2ν = Q2P1_MIN_ONE_MINUS_2NU
-      (ν = 0.49999995) the solution agrees with the exact incompressible limit to the
-      discretisation error (measured); beyond that "refuse" (use ν = 0.4999999 for the limit).
-    """
-    if element not in ELEMENTS:
-        raise ParameterError("element", element, "one of: " + ", ".join(ELEMENTS))
-    nu = float(nu)
-    if element == "q1":
-        if nu <= Q1_TRUSTED_NU:
-            return Trust("ok", f"{name} = {nu:g} with element 'q1'")
-        if nu <= Q1_REFUSED_NU:
-            return Trust("warn", f"{name} = {nu:g}: the bilinear element 'q1' locks above "
-                         f"{Q1_TRUSTED_NU:g} (errors of ~1 % on coarse grids at 0.49); choose "
-                         f"element = 'q2p1'")
-        return Trust("refuse", f"{name} = {nu:g}: the bilinear element 'q1' locks above "
-                     f"{Q1_REFUSED_NU:g} (max |u2| 5-24 % low at 0.499-0.4999, silently); "
-                     f"choose element = 'q2p1'")
-    if 1.0 - 2.0 * nu < Q2P1_MIN_ONE_MINUS_2NU:
-        return Trust("refuse", f"{name} = {nu!r}: 1 - 2 {name} < {Q2P1_MIN_ONE_MINUS_2NU:g}, "
-                     f"rounding in the condensed stiffness (lambda/mu = "
-                     f"{2 * nu / max(1 - 2 * nu, 1e-300):.3g}) exceeds the discretisation "
-                     f"error; choose {name} <= {0.5 - Q2P1_MIN_ONE_MINUS_2NU / 2:.8g}, which "
-                     f"is the incompressible limit to that error")
-    return Trust("ok", f"{name} = {nu:g} with element 'q2p1'")
-
-
-def warn_if_locking(lam: float, mu: float, element: str) -> None:
-    """Emit a :class:`LockingWarning` if the element is not trusted at ν = λ/(2(λ + μ))."""
-    nu = lam / (2.0 * (lam + mu))
-    t = trust(nu, element, "nu")
-    if not t.ok:
-        warnings.warn(t.message, LockingWarning, stacklevel=3)
 
 
 # ====================================================================== the element
