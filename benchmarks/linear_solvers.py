@@ -10,8 +10,8 @@ For every matrix, in one process per (size, BLAS threads): SuperLU (MMD_AT_PLUS_
 mode) and the other backends, interleaved over ``--repeat`` rounds (medians); every time is also
 given as its ratio to SuperLU's factorisation of the same matrix in the same process. Peak
 memory: ru_maxrss of a fresh subprocess per (size, backend, mode), minus its value after the
-matrix was loaded. SuperLU runs once (not ``--repeat`` times) where one factorisation takes more
-than a minute, and not at all where the fit of the smaller sizes projects more than
+matrix was loaded. A backend runs once (not ``--repeat`` times) where one factorisation takes more
+than 150 s, and not at all where the fit of the smaller sizes projects more than
 ``--superlu-limit`` seconds (the projection is printed instead).
 
     python benchmarks/linear_solvers.py [--repeat 3] [--plan size:threads:backends;...]
@@ -157,7 +157,7 @@ def measure_times(size, threads, repeat, backends, superlu_schur):
                     R.setdefault("schur", []).append(time.perf_counter() - t)
                     R["schur_m"] = int(S.shape[0])
                     del F, S
-                if R["factor"][0] > 60.0:
+                if R["factor"][0] > 150.0:
                     R["single"] = True          # one round of this backend only
     out = dict(size=size, n=n, m=int(top.size), threads=threads, backends={})
     for be, R in res.items():
@@ -212,6 +212,8 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--plan", default=PLAN, help="size:threads:backends;... (default: %(default)s)")
     ap.add_argument("--superlu-limit", type=float, default=900.0)
+    ap.add_argument("--seed", default="", help="n:seconds,... SuperLU factorisations (1 thread, "
+                    "3D) measured in an earlier run, added to the fit that projects larger sizes")
     a = ap.parse_args(argv)
     if a.child:
         job = json.loads(a.child)
@@ -228,6 +230,13 @@ def main(argv=None):
     print("# backends: " + ", ".join(f"{k} ({'yes' if ok else 'no: ' + why})"
                                      for k, (ok, why) in avail.items()))
     rows, fits = [], {}
+    for pair in filter(None, a.seed.split(",")):
+        n_, t_ = pair.split(":")
+        fits.setdefault(3, ([], []))
+        fits[3][0].append(int(n_))
+        fits[3][1].append(float(t_))
+    if a.seed:
+        print(f"# SuperLU fit seeded with earlier measurements (n:seconds): {a.seed}")
     for item in a.plan.split(";"):
         size, ths, bes_ = item.split(":")
         _child(dict(kind="build", size=size))                # fill the cache, untimed
