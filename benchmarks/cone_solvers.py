@@ -21,8 +21,10 @@ nu_F = 0.3).
 Columns: iterations, median seconds of ``repeat`` runs in this process, the Cholesky of P, the
 W_EE cache (columns or the whole W), the Newton steps (s, of the last run), max KKT residual,
 |dw| against the first row of the problem, the states. "ssn, warm" starts from the multipliers
-of the next coarser face (injection + averaging, times 1/4). The machine is shared: trust
-ratios more than seconds. Output: stdout and benchmarks/cone_solvers.txt.
+of the next coarser face (injection + averaging, times 1/4). clarabel's seconds include its
+second run when the first does not end "Solved" (the backend's rule; the method column says
+"n runs" since that label was added, after the stored 17x65 row, which is such a case). The
+machine is shared: trust ratios more than seconds. Output: stdout and benchmarks/cone_solvers.txt.
 """
 
 from __future__ import annotations
