@@ -275,10 +275,11 @@ def test_a_model_without_an_estimator_is_named(monkeypatch):
     """A (model, dimension) without an estimator is refused with a message that says how to
     add one; a registered estimator is dispatched on ``case.dim``."""
     case3 = types.SimpleNamespace(dim=3, N1=11, N2=21, N3=7, N3_body=5)
+    monkeypatch.setattr(resources, "_ESTIMATORS", {k: v for k, v in resources._ESTIMATORS.items()
+                                                   if k != ("two-body", 3)})
     with pytest.raises(ParameterError) as ei:
         resources.estimate_memory(case3, "two-body")
     assert "register_estimator" in str(ei.value) and "two-body in 3D" in str(ei.value)
-    monkeypatch.setattr(resources, "_ESTIMATORS", dict(resources._ESTIMATORS))
 
     @resources.register_estimator("two-body", dim=3)
     def _fake(case):
