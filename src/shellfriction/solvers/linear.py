@@ -30,6 +30,7 @@ A new backend joins with :func:`register_backend`.
 
 from __future__ import annotations
 
+import importlib
 import time
 from dataclasses import dataclass
 from typing import Callable, Protocol, runtime_checkable
@@ -461,7 +462,7 @@ register_backend("multifrontal", _multifrontal, schur="native", options=("leaf",
 def _probe(module):
     def probe():
         try:
-            __import__(module)
+            importlib.import_module(module)
         except Exception as exc:                  # ImportError, or a broken shared library
             return False, f"{type(exc).__name__}: {exc}"
         return True, f"{module} importable"
