@@ -222,10 +222,13 @@ def test_dataset_layout(shell, two_body_fake):
 EXPECTED_UNITS = {
     "shell": {"contact_x2": "rad", "contact_u2": "rad", "contact_u3": "m", "contact_state": "1",
               "contact_gap": "m", "contact_multiplier": "N m-1", "contact_traction_T": "N m-2",
-              "contact_traction_N": "N m-2", "bonded_u2": "rad", "bonded_u3": "m"},
+              "contact_traction_N": "N m-2", "bonded_u2": "rad", "bonded_u3": "m",
+              "contact_pressure": "N m-2", "contact_shear": "N m-2", "contact_tension": "N m-1",
+              "contact_laplace": "N m-2"},
     "two-body": {"contact_v2": "rad", "contact_v3": "m", "contact_friction_force": "N",
-                 "contact_tension": "1", "contact_multiplier": "N m-1",
+                 "contact_in_tension": "1", "contact_multiplier": "N m-1",
                  "contact_traction": "N m-2", "contact_pressure": "N m-2", "contact_gap": "m",
+                 "contact_shear": "N m-2", "contact_tension": "N m-1", "contact_laplace": "N m-2",
                  "v2": "rad", "v3": "m", "body_slip": "m", "x3_body": "m", "body_y": "m"},
 }
 
@@ -252,7 +255,7 @@ def test_every_variable_has_units_and_long_name(request, tmp_path, which):
                 assert "per unit area of the contact surface" in ds[name].attrs["long_name"]
         if res.model == "two-body":
             assert "per metre of cylinder" in ds["contact_multiplier"].attrs["long_name"]
-            assert ds["contact_tension"].attrs["flag_meanings"] == "compression tension"
+            assert ds["contact_in_tension"].attrs["flag_meanings"] == "compression tension"
             assert ds["contact_state"].attrs["flag_meanings"] == "stick slip"
         else:
             assert ds["contact_state"].attrs["flag_meanings"] == "bonded limiting_equilibrium apex"
@@ -892,7 +895,7 @@ def test_contact_curve_vtp(request, tmp_path, which, binary):
     assert np.array_equal(pd["displacement"][:, :2], res.U_cart[:, :, -1].T)
     if res.body is not None:
         assert np.array_equal(pd["body_displacement"][:, :2], res.body["U_cart"][:, :, 0].T)
-        assert types["tension"] == "Int32" and {"traction", "pressure", "multiplier",
+        assert types["in_tension"] == "Int32" and {"traction", "pressure", "multiplier",
                                                 "friction_force"} <= set(pd)
     else:
         assert {"traction_T", "traction_N", "multiplier"} <= set(pd)

@@ -55,7 +55,7 @@ def make_body_3d(res, n3b=3):
     c["traction"] = c.pop("traction_T")
     c["pressure"] = -res.contact["traction_N"]
     c["multiplier"] = c["pressure"] * c["area"]
-    c["tension"] = c["multiplier"] < 0
+    c["in_tension"] = c["multiplier"] < 0
     c["v1"], c["v2"], c["v3"] = (v[k, :, :, 0] for k in range(3))
     c["slip_T1"] = 0.1 * c["u1"]
     c["friction_force"] = 0.5 * c["traction"] * c["area"]
@@ -124,7 +124,10 @@ def test_dataset_layout_3d(cyl3d, body3d):
     units = {n: ds[f"contact_{n}"].attrs["units"] for n in res.contact}
     assert units == {"x1": "m", "x2": "rad", "u1": "m", "u2": "rad", "u3": "m", "state": "1",
                      "gap": "m", "multiplier": "N", "traction_T": "N m-2",
-                     "traction_T1": "N m-2", "traction_N": "N m-2", "area": "m2"}
+                     "traction_T1": "N m-2", "traction_N": "N m-2", "area": "m2",
+                     "pressure": "N m-2", "shear": "N m-2", "shear_T1": "N m-2",
+                     "laplace": "N m-2", "tension": "N m-1", "tension_axial": "N m-1",
+                     "tension_12": "N m-1"}
     assert "along x1" in ds["contact_traction_T1"].attrs["long_name"]
     # the area weights: m2 in 3D, their sum the area of the contact surface (not per metre)
     assert float(ds["contact_area"].sum()) == pytest.approx(
@@ -138,8 +141,8 @@ def test_dataset_layout_3d(cyl3d, body3d):
         assert np.array_equal(db[name].values, body3d.body["v"][c])
     for a in "xyz":
         assert f"body_{a}" in db.coords and db[f"body_U_{a}"].dims == ("x1", "x2", "x3_body")
-    assert db["body_slip"].dims == ("x1", "x2") and db["contact_tension"].dtype == np.int8
-    assert db["contact_tension"].attrs["flag_meanings"] == "compression tension"
+    assert db["body_slip"].dims == ("x1", "x2") and db["contact_in_tension"].dtype == np.int8
+    assert db["contact_in_tension"].attrs["flag_meanings"] == "compression tension"
     assert db["contact_state"].attrs["flag_meanings"] == "stick slip"
     assert db["contact_multiplier"].attrs["units"] == "N"
     assert "bonded_u1" not in db

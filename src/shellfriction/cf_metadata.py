@@ -37,6 +37,30 @@ COMMENT_3D = ("3D: tractions and pressures are per unit area of the contact surf
 STATE_MEANINGS = {"shell": "bonded limiting_equilibrium apex", "two-body": "stick slip"}
 
 _PER_AREA = "per unit area of the contact surface"
+_ON_FND = "exerted by the thin body on the foundation"
+#: the interface loads of :mod:`shellfriction.loads` (both models; N m-1 per unit length of
+#: the contact surface in 2D and 3D alike)
+_LOADS = {
+    "shear": ("N m-2", f"interface shear stress t.e_2 {_ON_FND} along x2 (unit tangent "
+              f"g_2/|g_2|), {_PER_AREA}"),
+    "tension": ("N m-1", "membrane force (tension) of the thin body along x2 (the hoop "
+                "direction), per unit length of the contact surface (> 0: tension)"),
+    "laplace": ("N m-2", "Laplace's law -b_ab N^ab of the thin body's membrane force (kappa "
+                f"times the tension in the plane): the pressure of a membrane, {_PER_AREA}"),
+}
+_LOADS_A = {
+    "pressure": ("N m-2", f"interface pressure -t.N {_ON_FND} (the shell and the friction set "
+                 f"of Hypothesis 1), from the foundation's reaction, {_PER_AREA} "
+                 "(> 0: compression)"),
+}
+_LOADS_3D = {
+    "shear_T1": ("N m-2", f"interface shear stress t.e_1 {_ON_FND} along x1 (unit tangent "
+                 f"g_1/|g_1|), {_PER_AREA}"),
+    "tension_axial": ("N m-1", "membrane force of the thin body along x1 (axial), per unit "
+                      "length of the contact surface (> 0: tension)"),
+    "tension_12": ("N m-1", "in-plane shear force N^12 |a_1| |a_2| of the thin body, per unit "
+                   "length of the contact surface"),
+}
 _COMMON = {
     "x2": ("rad", "angular coordinate x2 = theta of the contact node"),
     "u2": ("rad", "contravariant tangential displacement u^2 of the foundation on the contact "
@@ -59,7 +83,7 @@ CONTACT_META = {
                        f"curve, {_PER_AREA} (along the outward normal)"),
         "area": ("m", "arc length of the contact curve carried by the node (trapezoid weight "
                  "times |sigma'|), per metre of cylinder: the area weight of the node"),
-    },
+    } | _LOADS | _LOADS_A,
     "two-body": _COMMON | {
         "v2": ("rad", "contravariant tangential displacement v^2 of the overlying body on the "
                "contact curve x3 = 0"),
@@ -78,10 +102,11 @@ CONTACT_META = {
         "friction_force": ("N", "generalised friction force q on the body's v^2 degree of "
                            "freedom at the node, per metre of cylinder (conjugate to v^2 in "
                            "rad: N m per rad per m)"),
-        "tension": ("1", "node in tension (lambda < 0; it carries no friction): 1 yes, 0 no"),
+        "in_tension": ("1", "node in tension (lambda < 0; it carries no friction): 1 yes, "
+                       "0 no"),
         "area": ("m", "arc length of the contact curve carried by the node (trapezoid weight "
                  "times |sigma'|), per metre of cylinder: the area weight of the node"),
-    },
+    } | _LOADS,
 }
 _SURF = "on the contact surface x3 = 0"
 _COMMON_3D = {
@@ -112,7 +137,7 @@ CONTACT_META_3D = {
                        "component lambda_0 of the second-order-cone multiplier, conjugate to "
                        "-2 nu_F u^3 (a nodal force)"),
         "area": _AREA_3D,
-    },
+    } | _LOADS | _LOADS_A | _LOADS_3D,
     "two-body": _COMMON_3D | {
         "v1": ("m", f"contravariant axial displacement v^1 of the overlying body {_SURF}"),
         "v2": ("rad", f"contravariant tangential displacement v^2 of the overlying body {_SURF}"),
@@ -131,9 +156,9 @@ CONTACT_META_3D = {
         "pressure": ("N m-2", f"contact pressure p = -T^3_3, {_PER_AREA} (> 0: compression)"),
         "multiplier": ("N", "Lagrange multiplier lambda of v^3 = u^3: normal force of the "
                        "foundation on the body at the node"),
-        "tension": CONTACT_META["two-body"]["tension"],
+        "in_tension": CONTACT_META["two-body"]["in_tension"],
         "area": _AREA_3D,
-    },
+    } | _LOADS | _LOADS_3D,
 }
 
 
@@ -215,7 +240,7 @@ BODY_META_3D = {"slip": ("m", "magnitude |s| of the relative tangential slip on 
 def body_meta(dim: int = 2) -> dict:
     """``{key: (units, long_name)}`` of the body arrays in dimension ``dim``."""
     return BODY_META if int(dim) == 2 else BODY_META_3D
-BOOL_FLAGS = {"tension": "compression tension"}
+BOOL_FLAGS = {"in_tension": "compression tension"}
 
 # units of the string-valued case keys that config.UNITS does not list
 _STRING_PARAM_UNITS = {"profile_y": "m", "profile_z": "m"}

@@ -20,7 +20,10 @@ import numpy as np
 #: Result arrays that scale like a displacement (length) and like a force or traction
 LENGTH_KEYS = ("u1", "u2", "u3", "v1", "v2", "v3", "gap", "slip", "slip_T1")
 FORCE_KEYS = ("multiplier", "friction_force", "traction", "traction_T", "traction_T1",
-              "traction_N", "pressure", "shear")
+              "traction_N", "pressure", "shear", "shear_T1", "laplace",
+              # membrane forces (N/m): the load scale times a length of the geometry, which
+              # the normalisation keeps
+              "tension", "tension_axial", "tension_12")
 
 
 @dataclass(frozen=True)

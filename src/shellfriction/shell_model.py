@@ -25,6 +25,10 @@ residuals are recomputed on the full problem.
 The case is solved in normalised units (:mod:`shellfriction.scaling`: Ē = 1 and the largest
 load 1) and the result scaled back, so that extreme moduli or loads cannot overflow.
 
+The contact dict also carries the interface loads (:mod:`shellfriction.loads`): the pressure
+and shear on the foundation (Pa, from its reaction on the top face), the shell's membrane force
+(``tension``, N/m) and Laplace's law of it (``laplace``, Pa).
+
 Contact states come from the solution: bonded (z strictly inside the cone), limiting equilibrium
 (on the cone's boundary) or apex (u = 0 at the node: where the bonded solution would lift off,
 Hypothesis 1 holds the shell at rest). The multipliers are the friction set's reactions on the
@@ -46,6 +50,7 @@ import scipy.sparse as sp
 from .elasticity import ElasticBody, lame
 from .errors import ConvergenceError
 from .friction import DisplacementCone
+from .loads import face_arrays, shell_loads
 from .mesh import StructuredGrid
 from .results import Result, SolverInfo
 from .scaling import normalised, rescale
@@ -234,6 +239,7 @@ def _result(case, S: ShellSystem, U, Ubonded, cr, react_free, info) -> Result:
         contact["x1"] = grid.x1.copy()
         contact["u1"] = uf[0].reshape(shape).copy()
         contact["traction_T1"] = trac["tangential_1"].reshape(shape)
+    contact.update(face_arrays(shell_loads(S, U), shape))
     params = case.to_dict() if hasattr(case, "to_dict") else dict(vars(case))
     return Result(model="shell", parameters=params, x2=x2, x3=grid.x3.copy(), u=u,
                   X=body.positions(), U_cart=body.cartesian(U), contact=contact,

@@ -315,7 +315,7 @@ def _result(case, fnd, bdy, free_F, free_B, fB1, I, FF, FB, face, sol, info, law
                    u2=uF[m - 1][top].copy(), u3=uF[m][top].copy(),
                    v2=vB[m - 1][bot].copy(), v3=vB[m][bot].copy(),
                    state=state, pressure=lam_n / area, multiplier=lam_n,
-                   tension=lam_n < 0, area=area)
+                   in_tension=lam_n < 0, area=area)
     # the physical slip and friction traction along the unit tangents e_α = ∂_ασ/|∂_ασ|
     S = fnd.chart.surface_chart.at(fnd.grid.face("top").grid.points() if m == 2
                                    else fnd.grid.x2[None])
@@ -352,6 +352,9 @@ def _result(case, fnd, bdy, free_F, free_B, fB1, I, FF, FB, face, sol, info, law
         contact["x1"] = fnd.grid.x1.copy()
         contact["u1"] = uF[0][top].copy()
         contact["v1"] = vB[0][bot].copy()
+    from .loads import face_arrays, two_body_loads   # the interface loads, shear and tension
+
+    contact.update(face_arrays(two_body_loads(fnd, bdy, U, V), fshape))
     body = dict(x3=bdy.grid.x3.copy(), v=vB.copy(), X=bdy.positions(), U_cart=bdy.cartesian(V),
                 slip=contact["gap"].copy())
     params = case.to_dict() if hasattr(case, "to_dict") else dict(vars(case))

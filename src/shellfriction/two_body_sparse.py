@@ -429,13 +429,16 @@ def _contact(sys_, y, eps) -> dict:
                 v2=v[0, :, 0].copy(), v3=v[1, :, 0].copy(),
                 state=(np.abs(s) >= eps).astype(np.int8), gap=s,
                 traction=q / (arc * sys_.phi), pressure=lam / arc,
-                multiplier=lam, friction_force=q, tension=lam < 0)
+                multiplier=lam, friction_force=q, in_tension=lam < 0)
 
 
 def _result(sys_, y, eps, info, extra, params) -> Result:
     U, V, _ = sys_.split(sys_.to_physical(y))
     fnd, bdy = sys_.foundation, sys_.body
     contact = _contact(sys_, y, eps)
+    from .loads import face_arrays, two_body_loads   # the interface loads, shear and tension
+
+    contact.update(face_arrays(two_body_loads(fnd, bdy, U, V), fnd.grid.x2.shape))
     body = dict(x3=bdy.grid.x3.copy(), v=bdy.fields(V).copy(), X=bdy.positions(),
                 U_cart=bdy.cartesian(V), slip=contact["gap"].copy())
     return Result(model="two-body", parameters=params, x2=fnd.grid.x2.copy(),
@@ -702,7 +705,8 @@ def solve_eps_path(case, eps_values=None, **kw) -> list[dict]:
         out.append(dict(eps=float(e), max_abs_u2=float(np.max(np.abs(ct["u2"]))),
                         min_u3=float(np.min(ct["u3"])),
                         sliding=runs(ct["x2"], ct["state"] == 1),
-                        n_sliding=int(np.sum(ct["state"])), n_tension=int(np.sum(ct["tension"])),
+                        n_sliding=int(np.sum(ct["state"])),
+                        n_tension=int(np.sum(ct["in_tension"])),
                         iterations=int(res.solver.iterations),
                         residual=float(res.solver.residual_history[-1])
                         if res.solver.residual_history else 0.0, result=res))

@@ -17,11 +17,13 @@ for plane and 3D results by one code path.
   outward normal), points (x, y, z), x1 fastest. Point data every contact array of the model
   (Model A: x2, u2, u3, state, gap, multiplier, traction_T, traction_N, area, in 3D also x1,
   u1, traction_T1, the coordinates x1, x2 given at every node; Model B: x2, u2, u3, v2, v3,
-  state, gap, traction, pressure, multiplier, friction_force, tension; units as in
+  state, gap, traction, pressure, multiplier, friction_force, in_tension; both: the interface
+  loads pressure, shear, tension, laplace, in 3D shear_T1, tension_axial, tension_12
+  (:mod:`shellfriction.loads`); units as in
   :func:`shellfriction.cf_metadata.contact_meta`), the vector ``displacement`` of the
   foundation's top face and, for Model B, ``body_displacement`` of the body's bottom face.
   ``state`` (Model A: 0 bonded, 1 limiting equilibrium, 2 apex; Model B: 0 stick, 1 slip; see
-  ``contact_state`` in the netCDF file) and ``tension`` are Int32, everything else Float64.
+  ``contact_state`` in the netCDF file) and ``in_tension`` are Int32, everything else Float64.
 
 Readers: ParaView/VTK read all three kinds. meshio (5.x) reads only UnstructuredGrid (``.vtu``):
 it refuses ``.vts`` and ``.vtp`` ("Expected type UnstructuredGrid"), which is why every grid
