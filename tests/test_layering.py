@@ -55,6 +55,7 @@ GROUP_OF_MODULE = {
     "shell": "materials", "friction": "materials",
     "shell_model": "models", "two_body": "models", "resources": "models",
     "two_body_sparse": "models", "interface": "models", "scaling": "models",
+    "tresca": "models",
     "loads": "models",
     "compare": "compare",
     "config": "config", "results": "results", "io": "io",

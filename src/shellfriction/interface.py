@@ -334,85 +334,104 @@ def coulomb_to_ko(I: Interface, C: Interface, zc) -> np.ndarray:
     return np.concatenate([u, np.linalg.solve(I.R, s)])
 
 
-def _newton(I: Interface, z0, tol, max_iter):
+def _newton(I: Interface, z0, tol, max_iter, stall_window=8):
     from .solvers.newton import newton
 
     return newton(I.residual, z0, tol=tol, max_iter=max_iter, norm=I.norm, line_search=True,
-                  state=I.state, stall_window=8)
+                  state=I.state, stall_window=stall_window)
 
 
-def solve_interface(I: Interface, *, tol: float = 1e-10, max_iter: int = 60,
-                    min_step: float = 1.0 / 512, max_stages: int = 200) -> InterfaceSolution:
-    """Semismooth Newton on the interface equations (see the module docstring): from the tied
-    start at the target loads; if that fails, continuation in the load shape θ ∈ [0, 1]
-    (g_B = g_B0 + θ(g_B1 - g_B0), θ = 0 the balanced load τ_max = τ₀), steps doubled after an
-    easy stage (≤ 4 Newton steps) and halved after a failed one, down to ``min_step``. Raises
-    ConvergenceError (with the last converged θ in ``.theta``) when no path reaches θ = 1."""
+def _failure(message, z, history, stages, diagnosis, iterations) -> ConvergenceError:
+    err = ConvergenceError(message)
+    err.z, err.history, err.stages, err.diagnosis = z, history, stages, diagnosis
+    err.iterations = iterations
+    return err
+
+
+def solve_interface(I: Interface, *, tol: float = 1e-10, fast_iter: int = 25,
+                    polish_iter: int = 12, max_steps: int = 80) -> InterfaceSolution:
+    """Semismooth Newton on the interface equations (see the module docstring) at the target
+    loads, with two starts:
+
+    1. the bonded (tied) start, Newton for at most ``fast_iter`` steps (it converges in 2-7 on
+       the paper's sweeps);
+    2. otherwise the fixed point on the friction bounds (:func:`shellfriction.tresca.fixed_point`:
+       a convex Tresca problem per step, solved exactly by an interior-point method, so no guess
+       of the stick set is needed), each step followed by the Newton polish (``polish_iter``
+       steps) as soon as the stick set repeats. For Kikuchi–Oden the exact Coulomb solution is
+       found first (the ε -> 0 limit, better conditioned) and Newton is started from it; if that
+       fails, the fixed point with the Kikuchi–Oden (Huber) Tresca problem.
+
+    The answer is always a Newton solution of the exact equations (residual below ``tol``, the
+    branch partition unchanged over the last step). Raises ConvergenceError with ``.z`` (the last
+    iterate), ``.history``, ``.stages`` and ``.diagnosis`` (:func:`shellfriction.tresca.diagnose`
+    of the last Tresca step: stick nodes, the regularising spring's share of the friction,
+    rigid sliding)."""
+    from .tresca import fixed_point
+
     t0 = time.perf_counter()
     history, stages = [], []
     I.theta = 1.0
-    nr = _newton(I, I.tied(), tol, max_iter)
+    nr = _newton(I, I.tied(), tol, fast_iter)
     history += nr.history
-    stages.append(dict(theta=1.0, start="tied", iterations=nr.iterations,
+    stages.append(dict(stage="tied", law=I.law, iterations=nr.iterations,
                        converged=nr.converged, residual=nr.history[-1]))
     if nr.converged:
         return InterfaceSolution(nr.x, nr.iterations, history, stages, "newton+tied",
                                  time.perf_counter() - t0)
-    if I.law == "kikuchi-oden":
-        # the exact Coulomb solution is the ε → 0 limit of the regularised one: solve it (the
-        # better-conditioned problem) and start the Kikuchi–Oden Newton from it
-        try:
-            C = replace(I, law="coulomb")
-            sc = solve_interface(C, tol=tol, max_iter=max_iter, min_step=min_step,
-                                 max_stages=max_stages)
-            history += sc.history
-            stages += [dict(st, law="coulomb") for st in sc.stages]
-            nr = _newton(I, coulomb_to_ko(I, C, sc.z), tol, max_iter)
-            history += nr.history
-            stages.append(dict(theta=1.0, start="coulomb", iterations=nr.iterations,
-                               converged=nr.converged, residual=nr.history[-1]))
-            if nr.converged:
-                return InterfaceSolution(nr.x, sc.iterations + nr.iterations, history, stages,
-                                         "newton+coulomb-predictor", time.perf_counter() - t0)
-        except ConvergenceError:
-            pass
-    # continuation in the load shape from the balanced load
-    I.theta = 0.0
-    nr = _newton(I, I.tied(), tol, max_iter)
-    history += nr.history
     total = nr.iterations
-    stages.append(dict(theta=0.0, start="tied", iterations=nr.iterations,
-                       converged=nr.converged, residual=nr.history[-1]))
-    if not nr.converged:
-        I.theta = 1.0
-        err = ConvergenceError(f"two-body interface Newton did not converge even at the "
-                               f"balanced load (tau_max = tau_0): {nr.message}")
-        err.theta, err.z, err.history, err.stages = 0.0, nr.x, history, stages
-        raise err
-    z, th, step = nr.x, 0.0, 0.25
-    while th < 1.0 and len(stages) < max_stages:
-        nxt = min(1.0, th + step)
-        I.theta = nxt
-        nr = _newton(I, z, tol if nxt == 1.0 else max(tol, 1e-8), max_iter)
+    last = nr.x
+
+    def polish_for(J):
+        return lambda z0: _newton(J, z0, tol, polish_iter)
+
+    def run_fixed_point(J, **kw):
+        nonlocal total
+        fp = fixed_point(J, polish_for(J), tol=tol, max_steps=max_steps, **kw)
+        history.extend(fp.history)
+        total += fp.newton_iterations
+        stages.extend(dict(stage="tresca", law=J.law, eps=kw.get("eps", 0.0), **st)
+                      for st in fp.steps)
+        return fp
+
+    if I.law == "coulomb":
+        fp = run_fixed_point(I)
+        if fp.z is not None:
+            return InterfaceSolution(fp.z, total, history, stages, "newton+tresca-fixed-point",
+                                     time.perf_counter() - t0)
+        raise _failure(fp.message, fp.z_last if fp.z_last is not None else last, history, stages,
+                       fp.diagnosis, total)
+    # Kikuchi-Oden: through the exact Coulomb solution (its eps -> 0 limit)
+    C = replace(I, law="coulomb")
+    try:
+        sc = solve_interface(C, tol=tol, fast_iter=fast_iter, polish_iter=polish_iter,
+                             max_steps=max_steps)
+    except ConvergenceError as exc:
+        history += exc.history
+        stages += exc.stages
+        total += exc.iterations
+        if exc.diagnosis.get("rigid_sliding"):    # no equilibrium: conclusive for both laws
+            raise _failure(str(exc), exc.z, history, stages, exc.diagnosis, total) from None
+        sc = None
+    if sc is not None:
+        history += sc.history
+        stages += sc.stages
+        total += sc.iterations
+        nr = _newton(I, coulomb_to_ko(I, C, sc.z), tol, max(fast_iter, 20))
         history += nr.history
         total += nr.iterations
-        stages.append(dict(theta=nxt, start="previous", iterations=nr.iterations,
+        stages.append(dict(stage="from-coulomb", law=I.law, iterations=nr.iterations,
                            converged=nr.converged, residual=nr.history[-1]))
         if nr.converged:
-            z, th = nr.x, nxt
-            if nr.iterations <= 4:
-                step = min(2 * step, 0.5)
-            continue
-        step *= 0.5
-        if step < min_step:
-            break
-    if th < 1.0:
-        I.theta = 1.0
-        err = ConvergenceError(f"two-body interface Newton: the load-shape continuation "
-                               f"stopped at theta = {th:.4g} of the target (step below "
-                               f"{min_step:g})")
-        err.theta, err.z, err.history, err.stages = th, z, history, stages
-        raise err
-    I.theta = 1.0
-    return InterfaceSolution(z, total, history, stages, "newton+load-continuation",
-                             time.perf_counter() - t0)
+            return InterfaceSolution(nr.x, total, history, stages, "newton+coulomb-predictor",
+                                     time.perf_counter() - t0)
+        last = nr.x
+    # the fixed point with the Kikuchi-Oden (Huber) Tresca problem
+    zs = None if sc is None else C.split(sc.z)
+    fp = run_fixed_point(I, eps=I.eps,
+                         z_start=None if zs is None else np.concatenate(zs[:2]))
+    if fp.z is not None:
+        return InterfaceSolution(fp.z, total, history, stages, "newton+tresca-fixed-point",
+                                 time.perf_counter() - t0)
+    raise _failure(fp.message, fp.z_last if fp.z_last is not None else last, history, stages,
+                       fp.diagnosis, total)

@@ -128,13 +128,30 @@ def turning_angle(case) -> float:
     return out
 
 
+def profile_length(case) -> float:
+    """The arc length ∫ |∂₂σ| dx² of the profile (in 3D of the cross-section x¹ = 0), m."""
+    surf = case.chart().surface_chart
+    x2 = np.linspace(-HALF_PI, HALF_PI, 2001)
+    X = x2[None] if surf.m == 1 else np.array([np.zeros_like(x2), x2])
+    k = surf.m - 1
+    return float(np.trapezoid(np.sqrt(surf.at(X).a[k, k]), x2))
+
+
 def capstan(case) -> dict:
-    """The load ratio τ_max/τ₀ and the capstan bound e^{ν_F θ} (Euler–Eytelwein)."""
+    """The load ratio τ_max/τ₀, the capstan bound e^{ν_F θ} (Euler–Eytelwein, a thin body),
+    the turning angle θ and ``bound_thick`` = exp(ν_F θ / (1 + h κ̄/2)), κ̄ = θ / (arc length):
+    an estimate for a body of thickness h, whose end tractions act about h/2 above the contact
+    surface, a lever 1 + h κ/2 longer than the friction's on a circle (measured on the circle
+    a = 2, 101 x 21 x 5 nodes, limit / e^{ν_F π} = 0.943 (h = 0.125, ν_F = 0.5), 0.980
+    (0.125, 0.2), 0.990 (0.02, 0.5), 0.892 (0.25, 0.5); the estimate: 0.954, 0.981, 0.992,
+    0.912)."""
     theta = turning_angle(case)
     t0, t1 = float(case.tau_0), float(case.tau_max)
     lo, hi = sorted((t0, t1))
     ratio = hi / lo if lo > 0 else np.inf
-    return dict(ratio=float(ratio), bound=float(np.exp(case.nu_F * theta)), theta=theta)
+    lever = 1.0 + 0.5 * float(case.h) * theta / profile_length(case)
+    return dict(ratio=float(ratio), bound=float(np.exp(case.nu_F * theta)), theta=theta,
+                bound_thick=float(np.exp(case.nu_F * theta / lever)))
 
 
 # ============================================================================== the solve
@@ -180,11 +197,21 @@ def _solve(case, law, dim, linear_solver, condensed, options) -> Result:
             raise ValueError("the sparse formulation is the plane Kikuchi–Oden one")
         return sparse.solve(case, **options)
     try:
-        return solve_condensed(case, law=law, linear_solver=linear_solver)
+        res = solve_condensed(case, law=law, linear_solver=linear_solver)
     except ConvergenceError as exc:
         first = exc
+    else:
+        held = _held_by_elasticity(case, res)
+        if held is None:
+            return res
+        res.solver.status = "failed"
+        res.solver.message = held
+        raise ConvergenceError(held, res) from None
     partial = getattr(first, "result", None)
-    if dim == 2 and law == "kikuchi-oden":
+    diagnosis = getattr(first, "diagnosis", None) or {}
+    c = capstan(case)
+    hopeless = diagnosis.get("rigid_sliding") or c["ratio"] > c["bound"]
+    if dim == 2 and law == "kikuchi-oden" and not hopeless:
         try:
             res = sparse.solve(case)
             res.extra["fallback"] = f"sparse formulation after: {first}"
@@ -197,22 +224,77 @@ def _solve(case, law, dim, linear_solver, condensed, options) -> Result:
     raise ConvergenceError(msg, partial) from None
 
 
-def _failure(case, exc) -> str:
+def displacement_scale(case) -> float:
+    """d_ref = τ_ref (π/2) max(a, b) / min(E, Ē) (m), τ_ref = max(|τ₀|, |τ_max|, |τ_axial|,
+    h|f₀³|): the elastic displacement of the longer body under the largest load along half the
+    profile, an upper bound of the displacements of an equilibrium that friction holds (as in
+    :mod:`shellfriction.two_body_sparse`)."""
+    tau = max(abs(float(case.tau_0)), abs(float(case.tau_max)),
+              abs(float(getattr(case, "tau_axial", 0.0))),
+              abs(float(getattr(case, "f0_3", 0.0))) * float(case.h))
+    return (tau if tau > 0 else 1.0) * HALF_PI * max(float(case.a), float(case.b)) \
+        / min(float(case.E), float(case.E_bar))
+
+
+def _held_by_elasticity(case, res) -> str | None:
+    """None, or the failure message for a converged solution that friction does not hold: the
+    load ratio exceeds the capstan bound and the whole interface slides one way (every node
+    sliding, in the plane every slip of one sign: the body's rigid sliding along the profile).
+    On a circle that mode has no elastic stiffness and no solution exists; on another profile the
+    linear model holds the body only by the elastic resistance of both bodies to that sliding
+    (measured, paper's materials on the ellipse b = 2.6, nu_F = 0.1: slip 7.6 times
+    :func:`displacement_scale` at 1.03 times the bound, and no solution at 1.3 times), i.e. the
+    loads exceed what friction can hold."""
     c = capstan(case)
-    head = "two-body solve: "
+    if not (np.isfinite(c["ratio"]) and c["ratio"] > c["bound"]):
+        return None
+    ct = res.contact
+    if np.any(ct["state"] == 0):
+        return None
+    gap = np.asarray(ct["gap"])
+    if res.dim == 2 and not (np.all(gap > 0) or np.all(gap < 0)):
+        return None
+    slip = float(np.max(np.abs(gap)))
+    d = displacement_scale(case)
+    return _capstan_message(case, c) + (
+        f"; the whole interface slides one way (slips up to {slip / d:.3g} times the elastic "
+        "displacement scale), held only by the elastic resistance to sliding along the profile")
+
+
+def _capstan_message(case, c) -> str:
+    return ("two-body solve: no static equilibrium exists: the load ratio tau_max/tau_0 = "
+            f"{c['ratio']:.4g} exceeds the capstan bound exp(nu_F theta) = {c['bound']:.4g} "
+            f"(nu_F = {case.nu_F:g}, turning angle theta = {c['theta']:.4g} rad of the "
+            "profile): friction cannot hold the overlying body")
+
+
+def _failure(case, exc) -> str:
+    """The one-line failure message: the capstan bound where the ratio exceeds it; the rigid
+    sliding mode where the fixed point on the friction bounds diagnosed it; otherwise an honest
+    solver failure (the case may have an equilibrium that was not found)."""
+    c = capstan(case)
     if np.isfinite(c["ratio"]) and c["ratio"] > c["bound"]:
-        return (head + f"no static equilibrium exists: the load ratio tau_max/tau_0 = "
-                f"{c['ratio']:.4g} exceeds the capstan bound exp(nu_F theta) = {c['bound']:.4g} "
-                f"(nu_F = {case.nu_F:g}, turning angle theta = {c['theta']:.4g} rad of the "
-                "profile): friction cannot hold the overlying body")
-    theta = getattr(exc, "theta", None)
-    reached = ""
-    if theta is not None and np.isfinite(c["ratio"]):
-        r = 1.0 + theta * (c["ratio"] - 1.0)
-        reached = (f" The load-shape continuation reached theta = {theta:.3g}, i.e. a load ratio"
-                   f" of {r:.4g} (target {c['ratio']:.4g}, capstan bound {c['bound']:.4g}).")
-    return (head + f"Newton did not converge ({exc}).{reached} Try friction_law = coulomb, a "
-            "finer grid across the body (N3_body), or a smaller load ratio.")
+        return _capstan_message(case, c)
+    dg = getattr(exc, "diagnosis", None) or {}
+    where = (f"the load ratio tau_max/tau_0 = {c['ratio']:.4g} is below the thin-body capstan "
+             f"bound exp(nu_F theta) = {c['bound']:.4g}")
+    if dg.get("rigid_sliding"):
+        return ("two-body solve: no static equilibrium exists: friction cannot hold the body "
+                "along its rigid sliding mode (the fixed point on the friction bounds ends with "
+                f"no stick node, the slip held only by the regularising spring: "
+                f"{dg['spring_share']:.2g} of the friction, slips up to "
+                f"{dg['max_slip'] / displacement_scale(case):.3g} times the elastic displacement "
+                "scale); "
+                f"{where}, a bound for a thin body only (for the thickness h = {case.h:g} m, "
+                f"whose end tractions act above the contact surface, about "
+                f"{c['bound_thick']:.4g})")
+    state = ""
+    if dg:
+        state = (f" Last fixed-point step: {dg['stick_nodes']} stick nodes, spring share "
+                 f"{dg['spring_share']:.2g}.")
+    return (f"two-body solve: the solver failed although a static equilibrium may exist "
+            f"({where}): {exc}.{state} Try friction_law = coulomb or a finer grid across the "
+            "body (N3_body).")
 
 
 def solve_condensed(case, *, law: str = "kikuchi-oden", linear_solver: str | None = None,
@@ -242,15 +324,15 @@ def solve_condensed(case, *, law: str = "kikuchi-oden", linear_solver: str | Non
         try:
             sol = solve_interface(I, tol=tol)
         except ConvergenceError as exc:
-            # a partial result from the last iterate (the last converged continuation stage)
+            # a partial result from the last iterate (the last Tresca step)
             from .interface import InterfaceSolution
 
-            part = InterfaceSolution(exc.z, sum(st["iterations"] for st in exc.stages),
-                                     exc.history, exc.stages, "newton+condensed", 0.0,
-                                     converged=False, message=str(exc))
+            part = InterfaceSolution(exc.z, exc.iterations, exc.history, exc.stages,
+                                     "newton+condensed", 0.0, converged=False, message=str(exc))
             info = _info(part, law, t0, t_asm, I, FF, FB, status="failed")
             exc.result = _result(case, fnd, bdy, free_F, free_B, fB1, I, FF, FB, face, part,
                                  info, law)
+            exc.result.extra["diagnosis"] = exc.diagnosis
             raise
     info = _info(sol, law, t0, t_asm, I, FF, FB)
     return _result(case, fnd, bdy, free_F, free_B, fB1, I, FF, FB, face, sol, info, law)
@@ -358,7 +440,8 @@ def _result(case, fnd, bdy, free_F, free_B, fB1, I, FF, FB, face, sol, info, law
     body = dict(x3=bdy.grid.x3.copy(), v=vB.copy(), X=bdy.positions(), U_cart=bdy.cartesian(V),
                 slip=contact["gap"].copy())
     params = case.to_dict() if hasattr(case, "to_dict") else dict(vars(case))
-    extra = dict(start="tied", condensed=True, friction_law=law, stages=sol.stages,
+    extra = dict(start="tied" if sol.method in ("newton+tied", "zero load") else sol.method,
+                 condensed=True, friction_law=law, stages=sol.stages,
                  n_interface=int(I.n), n_sliding=int(np.sum(state)),
                  n_tension=int(np.sum(lam_n < 0)), tol=1e-10, eps_stages=[float(case.epsilon)],
                  stage_iterations=[int(sol.iterations)], capstan=capstan(case))

@@ -1,0 +1,236 @@
+"""A small dense primal-dual interior-point method for the second-order-cone QP
+
+    min  1/2 x^T P x - q^T x   subject to   x_j in SOC(d_j) (j = 1..N),   the rest of x free,
+
+where the first m = sum(d_j) entries of x are the cone variables, stacked cone by cone (cone j owns
+``offsets[j] : offsets[j] + d_j``), SOC(d) = {y in R^d : y_0 >= ||(y_1, .., y_{d-1})||}, d >= 2, and
+P is symmetric positive *semi*-definite with P + blockdiag(H, 0) positive definite for every SPD H
+on the cone block (so P may be singular on the cone variables: a linear cost on the cones' first
+components is the typical case; see :mod:`shellfriction.tresca`, the Tresca friction problem).
+
+KKT conditions (multipliers lam in K, the same self-dual cone):
+
+    P x - q - [lam; 0] = 0,   x_K in K,   lam in K,   x_j^T lam_j = 0 for every j.
+
+Method: Mehrotra predictor-corrector with the Nesterov-Todd scaling W_j of every cone (W lam =
+W^-1 x_K), so that each iteration is one dense Cholesky factorisation of P + blockdiag(W^-2, 0)
+and two solves. The iterates stay strictly inside the cones; the step is 0.99 of the largest one
+that does. The problem is normalised first (P by max |P_ii|, x by the size of the solution of
+(P + I_K) x = q), so the iteration does not depend on the units. Cone determinants are formed as
+(y_0 - ||y_bar||)(y_0 + ||y_bar||), without the cancellation of y_0^2 - ||y_bar||^2 near the
+boundary of a large cone.
+
+The answer is accurate to the final residual (about ``tol`` relative), never exact: callers polish
+it (Model B: the semismooth Newton method on the exact equations). An unbounded problem makes the
+iterates grow without bound; the method then stops at the budget, not converged, and reports the
+size of x (``x_growth``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+
+
+@dataclass
+class SocqpResult:
+    """x (n,), lam (m,), the iteration count, convergence, the final normalised residual (max of
+    the dual residual and the relative gap), per-iteration residuals, and x_growth: max|x| of the
+    last iterate over that of the start (large: the problem is probably unbounded)."""
+
+    x: np.ndarray
+    lam: np.ndarray
+    iterations: int
+    converged: bool
+    residual: float
+    history: list = field(default_factory=list)
+    x_growth: float = 1.0
+
+
+# ----------------------------------------------------------------------------- cone algebra
+def _bar(Y):
+    return np.sqrt(np.sum(Y[:, 1:] ** 2, axis=1))
+
+
+def _det(Y):
+    nb = _bar(Y)
+    return (Y[:, 0] - nb) * (Y[:, 0] + nb)
+
+
+def _jprod(X, Y):
+    out = np.empty_like(X)
+    out[:, 0] = np.sum(X * Y, axis=1)
+    out[:, 1:] = X[:, :1] * Y[:, 1:] + Y[:, :1] * X[:, 1:]
+    return out
+
+
+def _jsolve(L, Rh):
+    """x with l o x = r (l strictly inside)."""
+    x = np.empty_like(Rh)
+    x[:, 0] = (L[:, 0] * Rh[:, 0] - np.sum(L[:, 1:] * Rh[:, 1:], axis=1)) / _det(L)
+    x[:, 1:] = (Rh[:, 1:] - x[:, :1] * L[:, 1:]) / L[:, :1]
+    return x
+
+
+def _nt(S, Z):
+    """Nesterov-Todd scaling (W, W^-1) of s, z strictly inside (CVXOPT's formulas)."""
+    d = S.shape[1]
+    sJs, zJz = _det(S), _det(Z)
+    beta = (sJs / zJz) ** 0.25
+    sb = S / np.sqrt(sJs)[:, None]
+    zb = Z / np.sqrt(zJz)[:, None]
+    gam = np.sqrt(0.5 * (1.0 + np.sum(sb * zb, axis=1)))
+    Jz = zb.copy()
+    Jz[:, 1:] *= -1.0
+    wb = (sb + Jz) / (2.0 * gam)[:, None]
+    v = wb.copy()
+    v[:, 0] += 1.0
+    v /= np.sqrt(2.0 * (wb[:, 0] + 1.0))[:, None]
+    Jd = np.diag(np.r_[1.0, -np.ones(d - 1)])
+    W = beta[:, None, None] * (2.0 * np.einsum("ki,kj->kij", v, v) - Jd)
+    Jv = v.copy()
+    Jv[:, 1:] *= -1.0
+    Wi = (1.0 / beta)[:, None, None] * (2.0 * np.einsum("ki,kj->kij", Jv, Jv) - Jd)
+    return W, Wi
+
+
+def _max_step(Y, dY) -> float:
+    """The largest a >= 0 with y + a dy in the cone (y strictly inside), over all cones."""
+    a = dY[:, 0] ** 2 - np.sum(dY[:, 1:] ** 2, axis=1)
+    b = Y[:, 0] * dY[:, 0] - np.sum(Y[:, 1:] * dY[:, 1:], axis=1)
+    c = _det(Y)
+    out = np.full(Y.shape[0], np.inf)
+    disc = b * b - a * c
+    real = disc >= 0.0
+    sq = np.sqrt(np.where(real, disc, 0.0))
+    t = -(b + np.where(b >= 0.0, 1.0, -1.0) * sq)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r1 = np.where(a != 0.0, t / a, np.inf)
+        r2 = np.where(t != 0.0, c / t, np.inf)
+        r0 = np.where(dY[:, 0] < 0.0, -Y[:, 0] / np.where(dY[:, 0] < 0.0, dY[:, 0], -1.0),
+                      np.inf)
+    for r in (r1, r2):
+        ok = real & (r > 0.0)
+        out[ok] = np.minimum(out[ok], r[ok])
+    return float(np.minimum(out, r0).min()) if out.size else np.inf
+
+
+class _Cones:
+    """Rows of the cone block grouped by cone dimension."""
+
+    def __init__(self, dims):
+        dims = np.asarray(dims, dtype=np.int64).reshape(-1)
+        if dims.size and dims.min() < 2:
+            raise ValueError("cone dimensions must be >= 2")
+        self.m = int(dims.sum())
+        self.N = int(dims.size)
+        off = np.concatenate([[0], np.cumsum(dims)[:-1]]).astype(np.int64)
+        self.offsets = off
+        self.groups = [off[dims == d][:, None] + np.arange(d)[None, :]
+                       for d in np.unique(dims)]
+
+    def apply(self, fn, *vecs):
+        out = np.zeros(self.m)
+        for rows in self.groups:
+            out[rows] = fn(*[v[rows] for v in vecs])
+        return out
+
+    def step(self, y, dy) -> float:
+        return min((_max_step(y[rows], dy[rows]) for rows in self.groups), default=np.inf)
+
+    def shift_inside(self, y):
+        alpha = max((float((_bar(y[rows]) - y[rows][:, 0]).max()) for rows in self.groups),
+                    default=-1.0)
+        if alpha >= 0.0:
+            y = y.copy()
+            y[self.offsets] += 1.0 + alpha
+        return y
+
+
+def solve_socqp(P, q, dims, *, tol: float = 1e-9, max_iter: int = 100) -> SocqpResult:
+    """Solve the cone QP of the module docstring. P (n, n) dense symmetric PSD (see above), q (n,),
+    dims the cone dimensions (each >= 2) of the leading cone block of x. Returns
+    :class:`SocqpResult` (the best iterate by residual; ``converged`` when it is below 1000 tol,
+    the rounding floor of an interior-point method that has stalled)."""
+    P = np.asarray(P, float)
+    q = np.asarray(q, float)
+    C = _Cones(dims)
+    m, n = C.m, P.shape[0]
+    sP = float(np.abs(np.diag(P)).max()) if n else 1.0
+    sP = sP if sP > 0 else 1.0
+    Pn = P / sP
+    K0 = Pn.copy()
+    K0[np.arange(m), np.arange(m)] += 1.0
+    x = sla.solve(K0, q / sP, assume_a="pos")
+    xs = float(np.abs(x).max())
+    if m == 0 or not xs > 0:                         # no cone (an SPD system), or q = 0
+        return SocqpResult(x if m == 0 else np.zeros(n), np.zeros(m), 0, True, 0.0)
+    qn = q / sP / xs
+    x = x / xs
+    x[:m] = C.shift_inside(x[:m])
+    lam = C.shift_inside(-x[:m])
+    x0 = float(np.abs(x).max())
+    e = np.zeros(m)
+    e[C.offsets] = 1.0
+    history = []
+    best = (np.inf, x, lam)
+    it = 0
+    for it in range(max_iter + 1):
+        rd = Pn @ x - qn
+        rd[:m] -= lam
+        gap = float(x[:m] @ lam)
+        obj = 0.5 * float(x @ (Pn @ x)) - float(qn @ x)
+        res = max(float(np.abs(rd).max()) / max(1.0, float(np.abs(qn).max())),
+                  gap / max(1.0, abs(obj)))
+        history.append(res)
+        if not np.isfinite(res):
+            break
+        if res < best[0]:
+            best = (res, x, lam)
+        if res < tol or it == max_iter or res > 1e3 * best[0]:
+            break
+        try:
+            with np.errstate(divide="raise", invalid="raise", over="raise", under="ignore"):
+                x, lam = _step(Pn, C, x, lam, rd, gap, e, m)
+        except (np.linalg.LinAlgError, ValueError, FloatingPointError, ZeroDivisionError):
+            break                                     # rounding at the cone boundary
+    r, x, lam = best
+    return SocqpResult(x * xs, lam * sP * xs, it, bool(r < 1e3 * tol), float(r), history,
+                       float(np.abs(x).max() / x0))
+
+
+def _step(Pn, C: _Cones, x, lam, rd, gap, e, m):
+    """One Mehrotra predictor-corrector step (raises on non-finite arithmetic)."""
+    blocks = [(rows, *_nt(x[rows], lam[rows])) for rows in C.groups]
+
+    def bmul(which, v):                               # W v or W^-1 v, block by block
+        out = np.zeros(m)
+        for rows, Wg, Wig in blocks:
+            out[rows] = np.einsum("kij,kj->ki", Wg if which == 0 else Wig, v[rows])
+        return out
+
+    ell = bmul(0, lam)
+    K = Pn.copy()
+    for rows, Wg, Wig in blocks:
+        K[rows[:, :, None], rows[:, None, :]] += np.einsum("kij,kjl->kil", Wig, Wig)
+    cf = sla.cho_factor(K)
+
+    def direction(xi):
+        rhs = -rd.copy()
+        rhs[:m] += bmul(1, xi)
+        dx = sla.cho_solve(cf, rhs)
+        return dx, bmul(1, xi - bmul(1, dx[:m]))
+
+    dxa, dla = direction(C.apply(_jsolve, ell, -C.apply(_jprod, ell, ell)))
+    aa = min(1.0, C.step(x[:m], dxa[:m]), C.step(lam, dla))
+    sigma = (float((x[:m] + aa * dxa[:m]) @ (lam + aa * dla)) / gap) ** 3
+    rc = sigma * gap / C.N * e - C.apply(_jprod, ell, ell) \
+        - C.apply(_jprod, bmul(1, dxa[:m]), bmul(0, dla))
+    dx, dl = direction(C.apply(_jsolve, ell, rc))
+    a = min(1.0, 0.99 * min(C.step(x[:m], dx[:m]), C.step(lam, dl)))
+    x, lam = x + a * dx, lam + a * dl
+    if not (np.isfinite(x).all() and np.isfinite(lam).all()):
+        raise FloatingPointError("non-finite step")
+    return x, lam
