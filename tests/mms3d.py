@@ -6,9 +6,9 @@ written out below from the surfaces' definitions (issue text / paper), not taken
 :mod:`shellfriction.surfaces` or :mod:`shellfriction.chart`:
 
 * the foundation's loads from *Cartesian* isotropic elasticity: N = σ₁ × σ₂ / |σ₁ × σ₂|,
-  X̄ = σ + x³N, the Jacobian J = ∂X̄/∂(x¹, x², x³) and its inverse (adjugate / det),
-  U = u^i ∂_iX̄, ∇U = (∂U/∂x) J⁻¹, σ = λ tr ε I + 2μ ε, f = -div σ, and the tractions σ·n on
-  every face x^k = const with n = ±∇x^k/|∇x^k| (the rows of J⁻¹);
+  X̄ = σ + x³N, the Jacobian J = ∂X̄/∂(x¹, x², x³) and its inverse, U = u^i ∂_iX̄,
+  ∇U = (∂U/∂x) J⁻¹, σ = λ tr ε I + 2μ ε, f = -div σ, and the tractions σ·n on every face
+  x^k = const with n = ±∇x^k/|∇x^k| (the rows of J⁻¹);
 * the shell's loads from Koiter's energy in Ciarlet's *covariant* form (ξ_α = a_αβ u^β,
   ξ_α|β = ∂_βξ_α - Γ^σ_αβ ξ_σ with Γ from the metric, b_αβ = N·∂_αβσ, b^σ_α = a^στ b_τα,
   b^τ_β|α = ∂_α b^τ_β + Γ^τ_ασ b^σ_β - Γ^σ_αβ b^τ_σ):
@@ -23,8 +23,13 @@ written out below from the surfaces' definitions (issue text / paper), not taken
   with ∂_n v³ = 0 on ∂ω, as the discrete space imposes (ERRATA: the end condition read as the
   normal derivative).
 
-The derivations take a few seconds each and are cached per process (``lru_cache``); the
-callables take numpy arrays of the curvilinear coordinates.
+Written out in closed form, the third to fifth derivatives of the limb's normal, of J⁻¹ and of
+a⁻¹ make sympy's expressions explode (minutes per surface). Every derivative is therefore taken
+by :class:`Formal`: exact total derivatives through checkpoints (jet symbols of σ, N, a_αβ, Γ,
+b, ... with their derivative rules), so the expressions stay small polynomials; only the final
+arithmetic (and the values of J⁻¹, a⁻¹ at the points, whose derivatives follow exactly from
+D(M⁻¹) = -M⁻¹ (DM) M⁻¹) is floating point. A derivation takes about 3 s of CPU and is cached
+per process (``lru_cache``); the callables take numpy arrays of the curvilinear coordinates.
 """
 
 from __future__ import annotations
@@ -123,9 +128,10 @@ class Formal:
 
     * the jets of an explicit function (σ, the exact field): one symbol per partial derivative,
       D_k shifts the multi-index (:meth:`jets`); their values are sympy's exact derivatives;
-    * algebraic quantities with a rule (:meth:`define`): r = |n|⁻¹ with D_k r = -r³ n·D_k n,
-      the entries of M⁻¹ with D_k M⁻¹ = -M⁻¹ (D_k M) M⁻¹, q = √det a with D_k q = ½ q a^{αβ}
-      D_k a_αβ; their values are computed from their definitions at the evaluation points.
+    * algebraic quantities with a rule (:meth:`define`): a power m^p of a jet symbol with
+      D_k m^p = p m^p D_k m / m (|n|⁻¹ = (n·n)^(-1/2), √det a), the entries of M⁻¹ with
+      D_k M⁻¹ = -M⁻¹ (D_k M) M⁻¹; their values are computed from their definitions at the
+      evaluation points.
 
     The derivatives are exact; only the final arithmetic is done in floating point."""
 
@@ -382,6 +388,7 @@ def shell_loads(key, L, E, nu, h):
     dU = [[S.Symbol(f"U{i + 1}_{k + 1}") for k in range(m)] for i in range(3)]
     U3dd = {(0, 0): S.Symbol("U3_11"), (0, 1): S.Symbol("U3_12"), (1, 0): S.Symbol("U3_12"),
             (1, 1): S.Symbol("U3_22")}
+
     def koiter(U, dU, U3dd, xi, bar):
         """ε_αβ and ρ_αβ (Ciarlet's covariant form) from u³, its derivatives, ξ_α, ξ_α|β."""
         eps = S.Matrix(m, m, lambda al, be: (bar[al][be] + bar[be][al]) / 2 - b[al, be] * U[2])

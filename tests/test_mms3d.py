@@ -4,8 +4,10 @@ shell on the limb and the sphere patch, alone and coupled to the foundation, aga
 derived independently with sympy (``tests/mms3d.py``: Cartesian elasticity, Ciarlet's
 covariant Koiter strains, geometry from σ alone).
 
-Grids: n × (2n - 1) × (n - 1)L + 1 nodes over (x¹, x², x³) with the foundation depth L = 0.5 m
-(so every spacing halves with n - 1); h below is the x³ spacing. The foundation is clamped on
+Grids: n × (2n - 1) × ((n - 1)/2 + 1) nodes over (x¹, x², x³), n = 9, 17, 33, with the
+foundation depth L = 0.5 m (so every spacing halves with n - 1); h is the x³ spacing, 1/8, 1/16,
+1/32 m (the same h as n × (2n - 1) × n grids with L = 1 m and n = 5, 9, 17, twice as fine
+along x¹ and x²). The foundation is clamped on
 x³ = -L and loaded on the other five faces. Norms of the nodal error of each component u^i:
 
 * ``l2``: the root mean square over all nodes (a discrete L2 norm on the uniform grid);
@@ -14,16 +16,19 @@ x³ = -L and loaded on the other five faces. Norms of the nodal error of each co
   centres are in, the edges where two loaded faces meet are out);
 * ``max``: the max over all nodes.
 
-What is seen (tables in the final report of the work, see also the slow tests): the L2 and
-interior norms converge at order 2.0-2.1 from the first grids on; the off-edge max at 1.7-1.95
-on (9, 17) rising to 1.87-2.05 on (17, 33), its largest values sitting on the loaded faces next
-to the excluded edge zones; the whole-grid max, taken on the edges where two loaded faces meet
-and at the top corners, at 1.45-1.75, rising with refinement (1.5, 1.52, 1.64 for u¹ on the
-cylinder's edges at h = 1/16 ... 1/128), i.e. slower than the h²|log h| of the plane case's
-corners (local orders 1.68-1.78 there) but not towards first order: consistent with the
-max-norm pollution of bilinear elements where two Neumann faces meet. Asserted accordingly:
-orders >= 1.9 in ``l2`` and ``interior``, >= 1.8 off the edges on the finest pair, and >= 1.4 in
-the whole-grid max, which a first-order defect at the edges (order -> 1) would fail.
+What is seen (numbers printed by the tests with ``-s``): the L2 and interior norms converge at order 2.0-2.1 from the first grids on, for every
+surface and for the coupled problem; the off-edge max at 1.73-1.95 on (9, 17), 1.87-2.05 on the
+finest pair, its largest values sitting on the loaded faces next to the excluded edge zones; the
+whole-grid max, taken on the edges where two loaded faces meet and at the top corners, at
+1.48-1.74 on (9, 17) and 1.56-1.74 on the finest pair, rising with refinement (on a short
+cylinder (ℓ = 0.5 m) down to h = 1/64: 1.50, 1.52, 1.64 for u¹ on those edges). That is slower than the
+h²|log h| of the plane case's corners (local orders 1.68-1.78 there) but rising, not falling
+towards first order: the max-norm pollution of bilinear elements where two Neumann faces meet.
+Asserted accordingly: orders >= 1.9 in ``l2`` and ``interior``; off the edges >= 1.8 on the
+finest pair (>= 1.65 on the fast pair (9, 17), where the limb's u³ is at 1.73); the whole-grid
+max >= 1.4 (>= 1.5 on the finest pair), which a first-order defect at the edges (order -> 1)
+fails. The coupled problem adds, on the top face, ``top_inner`` (face nodes at least 1/4 of the
+face's extent from its edges): 1.95-2.02 on every pair, asserted >= 1.8.
 """
 
 import time
@@ -82,7 +87,7 @@ def shell_load_vector(grid, sl) -> np.ndarray:
 def rigid_modes(body, nodes) -> np.ndarray:
     """The six rigid motions in curvilinear components u^i = g^i·U at ``nodes``, node-major
     (n_nodes · 3, 6): AMG's near-null space."""
-    G = body._nodal_geometry
+    G = body.chart.on_tensor_grid(body.grid.axes)
     X = G.X.reshape(3, -1)[:, nodes]
     contra = np.einsum("kl...,cl...->ck...", G.ginv, G.base).reshape(3, 3, -1)[:, :, nodes]
     out = np.zeros((nodes.size, 3, 6))
@@ -302,13 +307,17 @@ def test_coupled_mms_fast():
     assert orders["top_inner"].min() >= 1.8, orders["top_inner"]
     assert orders["l2"].min() >= 1.9, orders["l2"]
     assert orders["interior"].min() >= 1.9, orders["interior"]
+    assert orders["max"].min() >= 1.4, orders["max"]
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("case", ["limb", "sphere"])
 def test_coupled_mms_convergence(case):
-    """Grids n = 9, 17, 33; on the top face away from its edges order >= 1.8."""
+    """Grids n = 9, 17, 33 (109 395 DOFs on the finest): on the top face away from its edges
+    order >= 1.8, and the foundation's norms as in the uncoupled problem."""
     orders, last = convergence(case, (9, 17, 33), shell=True)
     assert orders["top_inner"].min() >= 1.8, orders["top_inner"]
     assert orders["l2"].min() >= 1.9, orders["l2"]
     assert orders["interior"].min() >= 1.9, orders["interior"]
+    assert last["off_edges"].min() >= 1.8, last["off_edges"]
+    assert orders["max"].min() >= 1.4 and last["max"].min() >= 1.5, orders["max"]
