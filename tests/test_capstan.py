@@ -200,6 +200,29 @@ def test_tresca_step_is_optimal_for_its_bounds():
     assert 0 < sl.sum() < s.size
 
 
+def test_huber_fixed_point_gives_the_kikuchi_oden_solution():
+    """The fixed point with the Kikuchi-Oden (Huber) Tresca problem (the last resort of the
+    regularised law) alone, at eps = 1e-4 m where the regularised solution differs from Coulomb
+    (a quarter of the nodes on the stick branch), reaches the Kikuchi-Oden solution of the
+    default path: its Newton polish converges and the stick/slip states and slips agree."""
+    from shellfriction.interface import _newton
+    from shellfriction.tresca import fixed_point
+
+    case = thin(tau_max=1.5, epsilon=1e-4)
+    I = _interface(case, law="kikuchi-oden")
+    fp = fixed_point(I, lambda z0: _newton(I, z0, 1e-10, 12), eps=I.eps)
+    assert fp.z is not None, fp.message
+    assert any(st.get("polished") for st in fp.steps)
+    res = solve(case, "kikuchi-oden")
+    u, w, _ = I.split(fp.z)
+    s = I.R @ w
+    np.testing.assert_allclose(s, res.contact["gap"], rtol=0,
+                               atol=1e-8 * np.abs(res.contact["gap"]).max())
+    stick = np.abs(s) < I.eps
+    np.testing.assert_array_equal(stick, res.contact["state"] == 0)
+    assert 0.1 < stick.mean() < 0.9
+
+
 def _interface(case, law="coulomb"):
     from shellfriction.elasticity import ElasticBody, lame
     from shellfriction.interface import build
@@ -239,6 +262,8 @@ def test_capstan_circle_below_the_bound_converges(circle_results, law, ratio):
     case = thin(tau_max=ratio)
     res = circle_results[law, ratio]
     assert res.solver.status == "converged" and res.solver.residual_history[-1] < 1e-10
+    # the bonded Newton fails here: the fixed point on the friction bounds found it
+    assert "tresca-fixed-point" in res.solver.method or "coulomb-predictor" in res.solver.method
     check_returned_fields(case, res)
     ct = res.contact
     x2 = ct["x2"]

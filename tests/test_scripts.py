@@ -36,7 +36,12 @@ def test_eps_path_script(tmp_path):
     eps = load(ROOT / "paper" / "eps_path.py")
     eps.main(["--N2", "41", "--out", str(tmp_path)])
     lines = (tmp_path / "eps_path.md").read_text().splitlines()
-    assert sum(line.startswith("| 1e-") for line in lines) == 7
+    rows = [line.split("|") for line in lines if line.startswith("| 1e-")]
+    assert len(rows) == 16                               # eps = 1e-3 ... 1e-10, two tables
+    assert sum(line.startswith("| Coulomb (exact) |") for line in lines) == 2
+    # the paper's case: the difference to the exact Coulomb solution falls with eps
+    err_u2 = [float(r[8]) for r in rows[:8]]
+    assert all(b < a for a, b in zip(err_u2, err_u2[1:])) and err_u2[-1] < 1e-6
 
 
 def test_benchmark_functions_run_on_a_tiny_grid():

@@ -32,15 +32,24 @@ nodes are reported). The generalised Jacobian is exact (d g_ε/ds = I/ε on the 
 converges superlinearly once the branch partition settles.
 
 Globalisation (:func:`solve_interface`): start from the bonded (tied, w = 0) solution with the
-stick slips (Kikuchi–Oden) or shear forces (Coulomb) that carry its shear; Newton with
-backtracking on the scaled residual; if that fails, continuation in the load shape, from the
-balanced load (τ_max = τ₀) to the target in adaptive steps, each stage warm-started from the
-last. Both laws with the computed normal stress are positively homogeneous in the loads except
-through ε, so a continuation in the load *magnitude* would not help; the load shape is what moves
-the interface from stick to slip. Where the steps shrink below a minimum before the target, no
-static equilibrium was found on the path: the failure names the load ratio reached and the
-capstan bound e^{ν_F θ} of the profile's turning angle θ (Euler–Eytelwein: a thin body in
-tension on a convex profile holds at most that ratio).
+stick slips (Kikuchi–Oden) or shear forces (Coulomb) that carry its shear, Newton with
+backtracking on the scaled residual; where that fails (measured: a thin body on a circle, which
+slides everywhere but at one node, so that an iterate guessing the stick node wrong has a
+singular Jacobian: the rigid rotation), the fixed point on the friction bounds of
+:mod:`shellfriction.tresca`: for fixed bounds g = ν_F λ⁺ the problem is a convex minimisation,
+solved exactly by an interior-point method without any guess of the stick set, and g is updated
+from its normal force until the stick set repeats; then Newton on the exact equations from that
+point ("polish", 1–3 steps). Kikuchi–Oden goes through the exact Coulomb solution (its ε → 0
+limit) and, if Newton fails from there, through the fixed point of its own (Huber) Tresca problem.
+Both laws with the computed normal stress are positively homogeneous in the loads (up to ε), so a
+continuation in the load magnitude would not help; the earlier continuation in the load shape
+(from τ_max = τ₀ to the target) stalled on the same singular iterates. The answer is always a
+Newton solution of the exact equations. Where none is found the error carries the fixed point's
+diagnosis (stick nodes, the share of the friction held by the regularising spring: rigid sliding
+means that friction cannot hold the body, no static equilibrium), and
+:func:`shellfriction.two_body.solve` words it with the capstan bound e^{ν_F θ} of the profile's
+turning angle θ (Euler–Eytelwein: a thin body in tension on a convex profile holds at most that
+ratio).
 """
 
 from __future__ import annotations

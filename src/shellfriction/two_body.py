@@ -20,9 +20,18 @@ condensed exactly onto the interface unknowns and solved by semismooth Newton
 (:mod:`shellfriction.interface`). In the plane the full sparse formulation
 (:mod:`shellfriction.two_body_sparse`, ε-continuation) is a fallback and a cross-check.
 
-Where no static equilibrium is found the solve raises ConvergenceError and says so; where the
-load ratio exceeds the capstan bound e^{ν_F θ} of the profile's turning angle θ (Euler–Eytelwein,
-the limit for a thin body), the message says that no static equilibrium exists.
+Failures (ConvergenceError, one line, with a partial result; :func:`_failure`):
+
+* the load ratio exceeds the capstan bound e^{ν_F θ} of the profile's turning angle θ
+  (Euler–Eytelwein, the limit for a thin body): "no static equilibrium exists", with the ratio,
+  the bound, ν_F and θ. A *converged* solution there whose whole interface slides one way is
+  refused the same way (:func:`_held_by_elasticity`): on a non-circular profile the linear model
+  holds such a body only by the elastic resistance to sliding along the profile;
+* below the bound, the fixed point on the friction bounds diagnosed rigid sliding (no stick
+  node, the regularising spring holding the body): no static equilibrium exists either, with
+  the thick-body estimate e^{ν_F θ/(1 + hκ̄/2)} of :func:`capstan` (a body whose end tractions act
+  h/2 above the contact surface holds less than a thin one);
+* otherwise: the solver failed although an equilibrium may exist, with the last diagnosis.
 """
 
 from __future__ import annotations
