@@ -60,7 +60,10 @@ def surface_sigma(key) -> tuple:
     * ``("cylinder", a, b, length)``: (x¹, a sin x², b cos x²), x¹ ∈ [-ℓ/2, ℓ/2];
     * ``("limb", a, b, length, a_end, b_end, bulge)``: (x¹, α(x¹) sin x², β(x¹) cos x²) with
       α = A(x¹)(1 + bulge(1 - (2x¹/ℓ)²)), A linear from a (x¹ = -ℓ/2) to a_end (+ℓ/2), β alike;
-    * ``("sphere", R)``: R (sin x¹, cos x¹ sin x², cos x¹ cos x²), x¹ ∈ [-1/2, 1/2]."""
+    * ``("sphere", R)``: R (sin x¹, cos x¹ sin x², cos x¹ cos x²), x¹ ∈ [-1/2, 1/2];
+    * ``("plate",)``: (x¹, x², 0), x¹ ∈ [-1, 1] (the Cartesian control: X̄ = (x¹, x², x³)).
+
+    x² ∈ [-π/2, π/2] throughout."""
     kind = key[0]
     if kind == "cylinder":
         a, b, ell = map(_q, key[1:])
@@ -78,6 +81,9 @@ def surface_sigma(key) -> tuple:
         R = _q(key[1])
         sig = R * S.Matrix([S.sin(x1), S.cos(x1) * S.sin(x2), S.cos(x1) * S.cos(x2)])
         box = ((-S.Rational(1, 2), S.Rational(1, 2)), (-HALF_PI, HALF_PI))
+    elif kind == "plate":
+        sig = S.Matrix([x1, x2, 0 * x1])
+        box = ((-1, 1), (-HALF_PI, HALF_PI))
     else:
         raise ValueError(f"unknown surface kind {kind!r}")
     return sig, box

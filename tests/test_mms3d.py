@@ -23,7 +23,9 @@ whole-grid max, taken on the edges where two loaded faces meet and at the top co
 1.48-1.74 on (9, 17) and 1.56-1.74 on the finest pair, rising with refinement (on a short
 cylinder (ℓ = 0.5 m) down to h = 1/64: 1.50, 1.52, 1.64 for u¹ on those edges). That is slower than the
 h²|log h| of the plane case's corners (local orders 1.68-1.78 there) but rising, not falling
-towards first order: the max-norm pollution of bilinear elements where two Neumann faces meet.
+towards first order. A flat box (σ = (x¹, x², 0): Cartesian coordinates, the plain Q1 element)
+shows the same (whole-grid max 1.57, 1.61, 1.73, off the edges 1.93, 1.99, 1.88 for u¹, u², u³):
+it is the max-norm pollution of bilinear elements where two Neumann faces meet, not the chart.
 Asserted accordingly: orders >= 1.9 in ``l2`` and ``interior``; off the edges >= 1.8 on the
 finest pair (>= 1.65 on the fast pair (9, 17), where the limb's u³ is at 1.73); the whole-grid
 max >= 1.4 (>= 1.5 on the finest pair), which a first-order defect at the edges (order -> 1)
@@ -46,6 +48,7 @@ from shellfriction.geometry import Ellipse
 from shellfriction.mesh import StructuredGrid, trapezoid_weights
 from shellfriction.shell import KoiterShell
 from shellfriction.surfaces import Extruded, Limb, SurfaceChart
+from test_koiter import FlatPlate
 from test_surfaces import SpherePatch
 
 LAM, MU = lame(1000.0, 0.25)
@@ -56,6 +59,7 @@ CASES = {
     "limb": (lambda: Limb(2.0, 2.5, 3.0, a_end=1.7, b_end=2.1, bulge=0.15),
              ("limb", 2.0, 2.5, 3.0, 1.7, 2.1, 0.15)),
     "sphere": (lambda: SpherePatch(2.0), ("sphere", 2.0)),
+    "plate": (lambda: FlatPlate(), ("plate",)),        # the Cartesian control (a flat box)
 }
 DIRECT_LIMIT = 60000          # free DOFs; beyond, AMG-preconditioned CG (pyamg) if available
 
@@ -235,10 +239,10 @@ def test_foundation_mms_fast():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case", ["cylinder", "limb", "sphere"])
+@pytest.mark.parametrize("case", ["cylinder", "limb", "sphere", "plate"])
 def test_foundation_mms_convergence(case):
     """Grids n = 9, 17, 33 (up to 109 395 DOFs): the norms and assertions of the module
-    docstring."""
+    docstring; the flat box is the Cartesian control of the edge behaviour."""
     orders, last = convergence(case, (9, 17, 33))
     assert orders["l2"].min() >= 1.9, orders["l2"]
     assert orders["interior"].min() >= 1.9, orders["interior"]
