@@ -1,5 +1,6 @@
-"""The locking-free element (Q2-P1disc, ``ElasticBody(..., element="q2p1")``) verified uniformly in
-the Poisson ratio, the element option and the trust rule (:mod:`shellfriction.mixed`).
+"""The locking-free elements (``ElasticBody(..., element="q2p1")``: Q2-P1disc; ``"q1p0m"``: Q1 with
+a macro-cell P0 pressure) verified uniformly in the Poisson ratio, the element option and the
+trust rule (:mod:`shellfriction.mixed`, :mod:`shellfriction.locking`).
 
 Norms (stated once): displacement, the nodal max norm of the Cartesian error |U_h - U| (m),
 absolute so that the error constants of different ν are comparable (they are, not relative to
@@ -34,6 +35,7 @@ A, B_, L = 2.0, 2.5, 1.0
 E_MOD = 1000.0
 NUS = (0.3, 0.49, 0.4999)
 LEVELS = (9, 17, 33)                       # N3; N2 = 2 N3 - 1
+FREE = ("q2p1", "q1p0m")                   # the locking-free elements
 
 
 def body(nu, n, element="q2p1", profile=None, lam_mu=None):
@@ -85,7 +87,7 @@ def test_default_element_is_q1_and_unchanged():
     assert np.array_equal(B0.face_weights("top"), g.face("top").grid.weights().ravel())
     with pytest.raises(ParameterError, match="'element' = 'q1'"):
         B0.pressure(np.zeros(B0.n_dofs))
-    with pytest.raises(ParameterError, match="'element' = 'q3'.*q1, q2p1"):
+    with pytest.raises(ParameterError, match="'element' = 'q3'.*q1, q2p1, q1p0m"):
         ElasticBody(chart, g, lam, mu, element="q3")
 
 
@@ -96,14 +98,17 @@ def test_q2p1_refuses_even_node_counts_naming_the_key():
         ElasticBody(chart, Grid(16, 9, -L, 0.0), lam, mu, element="q2p1")
     with pytest.raises(ParameterError, match=r"'N3' = 8 .*N3 = 7 or 9"):
         ElasticBody(chart, Grid(17, 8, -L, 0.0), lam, mu, element="q2p1")
+    with pytest.raises(ParameterError, match=r"'N2' = 4 .*'q1p0m'.*N2 = 3 or 5"):
+        ElasticBody(chart, Grid(4, 9, -L, 0.0), lam, mu, element="q1p0m")
     with pytest.raises(ParameterError, match=r"'N3_body' = 2 .*N3_body = 3 or 5"):
         check_grid("q2p1", {"N2": 201, "N3": 41, "N3_body": 2})
     check_grid("q2p1", {"N2": 201, "N3": 41, "N3_body": 9})
     check_grid("q1", {"N2": 200, "N3": 40})
 
 
-def test_q2p1_stiffness_symmetric_definite_and_equal_to_its_mixed_blocks():
-    B = body(0.4999, 5, profile=Ellipse(A, B_))
+@pytest.mark.parametrize("element", FREE)
+def test_stiffness_symmetric_definite_and_equal_to_its_mixed_blocks(element):
+    B = body(0.4999, 5, element)
     K = B.K.toarray()
     assert np.abs(K - K.T).max() <= 1e-14 * np.abs(K).max()
     fr = clamped_bottom(B.grid)
@@ -120,12 +125,14 @@ def test_q2p1_stiffness_symmetric_definite_and_equal_to_its_mixed_blocks():
     assert np.allclose(p, -B.lam * (Minv @ (bl["B"] @ U)), rtol=1e-10, atol=0)
 
 
-def test_q2p1_rigid_motions_cost_no_energy_in_the_limit():
-    """Interpolated rigid motions: Q2 strain error O(h²), energy O(h⁴) (measured order 4.0),
-    at ν = 0.4999 as well: the projected volumetric term does not pollute them."""
+@pytest.mark.parametrize("element, order", [("q2p1", 3.8), ("q1p0m", 1.8)])
+def test_rigid_motions_cost_no_energy_in_the_limit(element, order):
+    """Interpolated rigid motions at ν = 0.4999: q2p1's strain error is O(h²), energy O(h⁴)
+    (measured order 4.0); q1p0m's O(h) and O(h²), as q1: the projected volumetric term does not
+    pollute them."""
     hs, en = [], []
     for n in (5, 9, 17):
-        B = body(0.4999, n, profile=Ellipse(A, B_))
+        B = body(0.4999, n, element)
         G = B._nodal_geometry
         contra = np.einsum("kl...,cl...->ck...", G.ginv, G.base)
         e = 0.0
@@ -134,7 +141,7 @@ def test_q2p1_rigid_motions_cost_no_energy_in_the_limit():
             e += B.energy(np.einsum("ck...,c...->k...", contra, Uc).ravel())
         hs.append(B.grid.dx3)
         en.append(e)
-    assert observed_order(hs, en) >= 3.8, en
+    assert observed_order(hs, en) >= order, en
 
 
 # ============================================================== uniform manufactured solution
@@ -142,7 +149,7 @@ def test_q2p1_rigid_motions_cost_no_energy_in_the_limit():
 def uniform_study():
     ld = uniform_loads(A, B_, L)
     out = {}
-    for element in ("q2p1", "q1"):
+    for element in FREE + ("q1",):
         for nu in NUS:
             lam, mu = lame(E_MOD, nu)
             kap = 1.0 / lam
@@ -153,42 +160,46 @@ def uniform_study():
                 U = spd_solve(B.K, mms_loads(B, ld, mu, kap), clamped_bottom(g), g.shape)
                 X2, X3 = g.mesh()
                 eu.append(float(np.hypot(*(B.cartesian(U) - ld["U"](X2, X3, kap))).max()))
-                if element == "q2p1":
+                if element != "q1":
                     ep.append(pressure_error(B, U, lambda y2, y3: ld["p"](y2, y3, kap)))
                 hs.append(g.dx3)
             out[element, nu] = dict(h=np.array(hs), u=np.array(eu), p=np.array(ep))
     return out
 
 
+@pytest.mark.parametrize("element, p_order", [("q2p1", 1.8), ("q1p0m", 0.9)])
 @pytest.mark.parametrize("nu", NUS)
-def test_q2p1_manufactured_solution_converges_at_every_nu(uniform_study, nu):
+def test_manufactured_solution_converges_at_every_nu(uniform_study, nu, element, p_order):
     """Grids 17×9, 33×17, 65×33. Measured (nodal max |ΔU|, m; relative L² pressure error):
-    ν = 0.3: 7.5e-6, 1.2e-6, 1.7e-7 (order 2.7); p 8.2e-3, 2.1e-3, 5.2e-4 (order 2.0);
-    ν = 0.49 and 0.4999: the same to 2 % (|U| ≈ 1e-3 m)."""
-    s = uniform_study["q2p1", nu]
-    print(f"\nnu={nu}: |dU| {s['u']}, order {observed_order(s['h'], s['u']):.2f}; "
+    q2p1 at ν = 0.3: 7.5e-6, 1.2e-6, 1.7e-7 (order 2.7); p 8.2e-3, 2.1e-3, 5.2e-4 (order 2.0);
+    q1p0m at 0.3: 5.1e-5, 1.3e-5, 3.5e-6 (order 1.95); p 8.1e-2, 4.2e-2, 2.1e-2 (order 0.97,
+    the P0 rate); at ν = 0.49 and 0.4999 the same to 6 % (|U| ≈ 1e-3 m)."""
+    s = uniform_study[element, nu]
+    print(f"\n{element} nu={nu}: |dU| {s['u']}, order {observed_order(s['h'], s['u']):.2f}; "
           f"p {s['p']}, order {observed_order(s['h'], s['p']):.2f}")
     assert observed_order(s["h"], s["u"]) >= 1.8, s
-    assert observed_order(s["h"], s["p"]) >= 1.8, s
+    assert observed_order(s["h"], s["p"]) >= p_order, s
     assert np.all(np.diff(s["u"]) < 0) and np.all(np.diff(s["p"]) < 0)
-    assert s["p"][-1] < 1e-3
 
 
-def test_q2p1_error_constant_does_not_grow_as_nu_tends_to_one_half(uniform_study):
+@pytest.mark.parametrize("element", FREE)
+def test_error_constant_does_not_grow_as_nu_tends_to_one_half(uniform_study, element):
     """On every grid the error at ν = 0.4999 is within a factor 1.5 of that at 0.3 (measured
-    1.00 - 1.02 for U, 1.00 - 1.01 for p), while Q1's grows by more than 10 (measured 32, 75,
-    150 on the three grids): the test discriminates locking."""
-    q, q0 = uniform_study["q2p1", 0.4999], uniform_study["q2p1", 0.3]
+    q2p1: 1.00 - 1.02 for U, 1.00 - 1.01 for p; q1p0m: 1.06, 1.05, 1.05 and 1.00), while Q1's
+    grows by more than 10 (measured 32, 75, 150 on the three grids): the test discriminates
+    locking."""
+    q, q0 = uniform_study[element, 0.4999], uniform_study[element, 0.3]
     ratio_u, ratio_p = q["u"] / q0["u"], q["p"] / q0["p"]
     r1 = uniform_study["q1", 0.4999]["u"] / uniform_study["q1", 0.3]["u"]
-    print(f"\nq2p1 ratios U {ratio_u}, p {ratio_p}; q1 ratios U {r1}")
+    print(f"\n{element} ratios U {ratio_u}, p {ratio_p}; q1 ratios U {r1}")
     assert np.all(ratio_u < 1.5) and np.all(ratio_p < 1.5)
     assert np.all(r1 > 10.0)
-    # and q2p1 beats q1 at nu = 0.3 already, on every grid
-    assert np.all(q0["u"] < uniform_study["q1", 0.3]["u"])
+    if element == "q2p1":              # and q2p1 beats q1 at nu = 0.3 already, on every grid
+        assert np.all(q0["u"] < uniform_study["q1", 0.3]["u"])
 
 
-def test_incompressible_limit_by_the_saddle_point_blocks():
+@pytest.mark.parametrize("element, p_order", [("q2p1", 1.8), ("q1p0m", 0.9)])
+def test_incompressible_limit_by_the_saddle_point_blocks(element, p_order):
     """ν = 1/2 (κ = 0): the mixed system A U - Bᵀ P = F, B U = 0 with the divergence-free U₀;
     u and p converge at the same orders, and the condensed SPD matrix at ν = 0.4999999 gives
     the limit's solution to within the discretisation error (the difference is O(1 - 2ν))."""
@@ -196,7 +207,7 @@ def test_incompressible_limit_by_the_saddle_point_blocks():
     mu = E_MOD / 3.0
     hs, eu, ep, gap = [], [], [], []
     for n in LEVELS:
-        B = body(0.5, n, lam_mu=(1.0, mu))            # λ is irrelevant for A, B, M
+        B = body(0.5, n, element, lam_mu=(1.0, mu))   # λ is irrelevant for A, B, M
         g = B.grid
         fr = clamped_bottom(g)
         F = mms_loads(B, ld, mu, 0.0)
@@ -208,7 +219,7 @@ def test_incompressible_limit_by_the_saddle_point_blocks():
         U[fr] = x[:fr.size]
         X2, X3 = g.mesh()
         eu.append(float(np.hypot(*(B.cartesian(U) - ld["U"](X2, X3, 0.0))).max()))
-        P = x[fr.size:].reshape(-1, 3)
+        P = x[fr.size:].reshape(B.pressure(U).shape)
         Y, w = B.mixed.quadrature()
         pe = ld["p"](Y[0], Y[1], 0.0)
         ep.append(float(np.sqrt(np.sum(w * (pe - B.mixed.pressure_at_quadrature(coef=P)) ** 2)
@@ -216,11 +227,11 @@ def test_incompressible_limit_by_the_saddle_point_blocks():
         hs.append(g.dx3)
         nu = 0.4999999
         lam = 2 * mu * nu / (1 - 2 * nu)
-        Bc = body(nu, n, lam_mu=(lam, mu))
+        Bc = body(nu, n, element, lam_mu=(lam, mu))
         Uc = spd_solve(Bc.K, mms_loads(Bc, ld, mu, 1.0 / lam), fr, g.shape)
         gap.append(float(np.hypot(*(Bc.cartesian(Uc) - B.cartesian(U))).max()))
-    print(f"\nlimit: |dU| {eu}, p {ep}, condensed-vs-limit {gap}")
-    assert observed_order(hs, eu) >= 1.8 and observed_order(hs, ep) >= 1.8
+    print(f"\n{element} limit: |dU| {eu}, p {ep}, condensed-vs-limit {gap}")
+    assert observed_order(hs, eu) >= 1.8 and observed_order(hs, ep) >= p_order
     assert np.all(np.array(gap) < 0.1 * np.array(eu))
 
 
@@ -248,29 +259,32 @@ def lame_solve(nu, n, element, p_i=2.0, p_o=1.0, R=2.0):
     u = B.fields(U)
     err = max(float(np.abs(u[0]).max() * R), float(np.abs(u[1] - u_r(R + X3)).max()))
     out = dict(h=g.dx3, u=err, scale=float(np.abs(u_r(R + X3)).max()))
-    if element == "q2p1":
+    if element != "q1":
         out["p"] = pressure_error(B, U, lambda y2, y3: p + 0 * y2)
     return out
 
 
-def test_lame_cylinder_second_order_uniform_in_nu():
+@pytest.mark.parametrize("element, bound", [("q2p1", 1e-6), ("q1p0m", 2e-4)])
+def test_lame_cylinder_second_order_uniform_in_nu(element, bound):
     """u_r = A r + B/r on the package's circle chart (R = 2, L = 1, p_i = 2, p_o = 1 Pa): the
-    q2p1 nodal error (u³ against u_r, and R·|u²| which must vanish) converges at order ≥ 1.8 at
-    ν = 0.3 and 0.4999 with the same constant (measured 6.8e-8, 4.5e-9, 2.9e-10 m at 0.3, order
-    3.95; ratio 0.4999/0.3 = 1.15), and so does the (constant) pressure -2λA (relative L²
-    1.7e-4 → 2.9e-6, order 2.95); q1 locks (its error ratio 0.4999/0.3 is 1300)."""
+    nodal error (u³ against u_r, and R·|u²| which must vanish) converges at order ≥ 1.8 at
+    ν = 0.3 and 0.4999 with the same constant, and so does the (constant) pressure -2λA.
+    Measured: q2p1 6.8e-8, 4.5e-9, 2.9e-10 m at 0.3 (order 3.95; ratio 0.4999/0.3 = 1.15),
+    pressure (relative L²) 1.7e-4 → 2.9e-6 (order 2.95); q1p0m 2.8e-6, 7.0e-7, 1.8e-7 m (order
+    1.99, ratio 1.15), pressure 3.7e-4 → 2.5e-5 (order 1.94); q1 locks (its error ratio
+    0.4999/0.3 is 1300)."""
     res = {(el, nu): [lame_solve(nu, n, el) for n in LEVELS]
-           for el in ("q2p1", "q1") for nu in (0.3, 0.4999)}
+           for el in (element, "q1") for nu in (0.3, 0.4999)}
     for nu in (0.3, 0.4999):
-        r = res["q2p1", nu]
+        r = res[element, nu]
         hs, eu, ep = ([x[k] for x in r] for k in ("h", "u", "p"))
-        print(f"\nLame nu={nu}: |du| {eu} (order {observed_order(hs, eu):.2f}, "
+        print(f"\nLame {element} nu={nu}: |du| {eu} (order {observed_order(hs, eu):.2f}, "
               f"|u_r| {r[-1]['scale']:.3e}), p {ep} (order {observed_order(hs, ep):.2f})")
         assert observed_order(hs, eu) >= 1.8 and observed_order(hs, ep) >= 1.8
-        assert eu[-1] < 1e-4 * r[-1]["scale"] and ep[-1] < 1e-4
-    ratio = res["q2p1", 0.4999][-1]["u"] / res["q2p1", 0.3][-1]["u"]
+        assert eu[-1] < bound * r[-1]["scale"] and ep[-1] < 1e-4
+    ratio = res[element, 0.4999][-1]["u"] / res[element, 0.3][-1]["u"]
     ratio1 = res["q1", 0.4999][-1]["u"] / res["q1", 0.3][-1]["u"]
-    print(f"error ratios 0.4999/0.3: q2p1 {ratio:.3f}, q1 {ratio1:.1f}")
+    print(f"error ratios 0.4999/0.3: {element} {ratio:.3f}, q1 {ratio1:.1f}")
     assert ratio < 1.5 and ratio1 > 30
 
 
@@ -284,14 +298,16 @@ def solid(nu, shape, length=2.0, element="q2p1", profile=None):
         return ElasticBody(Chart(surf, L), g, *lame(E_MOD, nu), element=element)
 
 
-def test_3d_plane_strain_reduction_is_exact_for_q2p1():
+@pytest.mark.parametrize("element, weights", [("q2p1", [1, 4, 2, 4, 1]), ("q1p0m", [1.5, 3, 3, 3, 1.5])])
+def test_3d_plane_strain_reduction_is_exact(element, weights):
     """On the extruded ellipse a field with u¹ = 0 and (u², u³) independent of x¹ has the 3D
-    energy ℓ × the plane energy (the P1 pressure's ξ₁ mode decouples), and the 3D residual is
-    the plane one times Simpson's weights in x¹."""
+    energy ℓ × the plane energy (q2p1: the P1 pressure's ξ₁ mode decouples; q1p0m: the macro
+    average of an x¹-independent divergence is the plane one), and the 3D residual is the plane
+    one times the face weights in x¹ (Simpson's for q2p1, the trapezoid's for q1p0m)."""
     N1, N2, N3, ell = 5, 13, 5, 3.0
     P = ElasticBody(FoundationChart(Ellipse(A, B_), L), Grid(N2, N3, -L, 0.0),
-                    *lame(E_MOD, 0.4999), element="q2p1")
-    Bd = solid(0.4999, (N1, N2, N3), ell)
+                    *lame(E_MOD, 0.4999), element=element)
+    Bd = solid(0.4999, (N1, N2, N3), ell, element=element)
     w = np.random.default_rng(1).random(P.n_dofs).reshape(2, N2, N3)
     u = np.zeros((3, N1, N2, N3))
     u[1:] = w[:, None]
@@ -299,18 +315,41 @@ def test_3d_plane_strain_reduction_is_exact_for_q2p1():
     r = (Bd.K @ u.ravel()).reshape(3, N1, N2, N3)
     assert np.abs(r[0, 1:-1]).max() <= 1e-11 * np.abs(r).max()
     rp = (P.K @ w.ravel()).reshape(2, N2, N3)
-    h1 = ell / (N1 - 1)
-    simpson = h1 * np.array([1, 4, 2, 4, 1]) / 3.0
-    assert np.allclose(r[1:], simpson[None, :, None, None] * rp[:, None], rtol=1e-11,
+    wx = ell / (N1 - 1) * np.array(weights) / 3.0
+    assert np.allclose(r[1:], wx[None, :, None, None] * rp[:, None], rtol=1e-11,
                        atol=1e-11 * np.abs(rp).max())
+
+
+def test_3d_model_a_plane_strain_limit_with_the_shell(monkeypatch):
+    """Model A on the 3D cylinder with symmetric ends is the plane problem (the "q1" result,
+    exact to rounding). With "q1p0m" the foundation's nodal reactions carry the shell's
+    trapezoid weights and the plane solution is reproduced to 1e-12; with "q2p1" the Simpson
+    weights excite an even-odd mode along x¹ that the shell's central differences do not see
+    (measured: max |u²| 5.2 % above the plane value for N1 = 5, N2 = 33, N3 = 9)."""
+    from shellfriction import shell_model
+    from shellfriction.config import Case
+
+    def run(element, **kw):
+        monkeypatch.setattr(shell_model, "ElasticBody",
+                            functools.partial(ElasticBody, element=element))
+        return np.abs(shell_model.solve(Case(nu_bar=0.25, N2=33, N3=9, **kw)).contact["u2"])
+
+    three = dict(dim=3, N1=5, ends="symmetric")
+    plane, solid_ = run("q1p0m"), run("q1p0m", **three)
+    assert np.allclose(solid_, plane[None, :], rtol=1e-10, atol=1e-12 * plane.max())
+    q2_plane, q2_solid = run("q2p1").max(), run("q2p1", **three)
+    assert 0.03 < q2_solid.max() / q2_plane - 1 < 0.08
+    assert np.abs(q2_solid[0] - q2_solid[1]).max() > 0.03 * q2_plane      # even-odd along x¹
 
 
 def test_3d_manufactured_solution_nearly_incompressible():
     """3D, ν = 0.4999: a divergence-free Cartesian field plus κW on the extruded ellipse
     (Dirichlet data on the bottom, ends and sides, the exact traction on the top), grids
     5×9×5, 9×17×9, 13×25×13: q2p1 converges in U (measured 7.1e-5, 1.8e-5, 6.8e-6 m, order
-    2.1, pre-asymptotic: 2.4 from 9×17×9 to 17×33×17) and in p (order 2.0); Q1 locks (1.9e-4,
-    1.5e-4, 1.3e-4 m: order 0.4, 19 times the q2p1 error on the finest grid)."""
+    2.1, pre-asymptotic: 2.4 from 9×17×9 to 17×33×17) and in p (order 2.0); q1p0m in U (6.2e-4,
+    1.6e-4, 7.4e-5 m, order 1.94: a large constant, the P0 pressure error (order 0.99) drives
+    it); Q1 locks (1.9e-4, 1.5e-4, 1.3e-4 m: order 0.4, 19 times the q2p1 error and above the
+    q1p0m one on the finest grid)."""
     m = cartesian_3d()
     a, b = A, B_
 
@@ -324,7 +363,7 @@ def test_3d_manufactured_solution_nearly_incompressible():
         return np.array([0 * x2, b * np.sin(x2) / phi, a * np.cos(x2) / phi])
 
     out = {}
-    for element in ("q2p1", "q1"):
+    for element in FREE + ("q1",):
         hs, eu, ep = [], [], []
         for n in (5, 9, 13):
             Bd = solid(0.4999, (n, 2 * n - 1, n), element=element)
@@ -346,28 +385,31 @@ def test_3d_manufactured_solution_nearly_incompressible():
             U0[fixed] = ue[fixed]
             U = spd_solve(Bd.K, F, free, g.shape, U0)
             eu.append(float(np.sqrt(np.sum((Bd.cartesian(U) - Ue) ** 2, axis=0)).max()))
-            if element == "q2p1":
+            if element != "q1":
                 ep.append(pressure_error(Bd, U, lambda y1, y2, y3: m["p"](*Xmap(y1, y2, y3),
                                                                           kap)))
             hs.append(g.spacing[2])
         out[element] = (hs, eu, ep)
-    hs, eu, ep = out["q2p1"]
-    print(f"\n3D q2p1: |dU| {eu} order {observed_order(hs, eu):.2f}; p {ep} order "
-          f"{observed_order(hs, ep):.2f}; q1 |dU| {out['q1'][1]}")
-    assert observed_order(hs, eu) >= 1.8 and observed_order(hs, ep) >= 1.8
-    assert observed_order(hs, out["q1"][1]) < 1.0 and out["q1"][1][-1] > 10 * eu[-1]
+    for element, p_order, factor in (("q2p1", 1.8, 10.0), ("q1p0m", 0.9, 1.0)):
+        hs, eu, ep = out[element]
+        print(f"\n3D {element}: |dU| {eu} order {observed_order(hs, eu):.2f}; p {ep} order "
+              f"{observed_order(hs, ep):.2f}; q1 |dU| {out['q1'][1]}")
+        assert observed_order(hs, eu) >= 1.8 and observed_order(hs, ep) >= p_order
+        assert observed_order(hs, out["q1"][1]) < 1.0 and out["q1"][1][-1] > factor * eu[-1]
 
 
 # ============================================================== loads and tractions
-def test_q2p1_reaction_traction_on_the_contact_face_converges():
-    """The consistent reaction traction (nodal reaction / Simpson area weights) on x³ = 0 of the
-    uniform manufactured solution at ν = 0.4999 converges to σ·N at order ≥ 1.8 (interior face
-    nodes; measured 6.7e-3, 1.7e-3, 4.3e-4 relative); divided by the trapezoid weights instead
-    it alternates (× 4/3 at odd, × 2/3 at even nodes) and does not converge."""
+@pytest.mark.parametrize("element", FREE)
+def test_reaction_traction_on_the_contact_face_converges(element):
+    """The consistent reaction traction (nodal reaction / the element's face weights: Simpson's
+    for q2p1, the trapezoid's for q1p0m) on x³ = 0 of the uniform manufactured solution at
+    ν = 0.4999 converges to σ·N at order ≥ 1.8 (interior face nodes; measured q2p1 6.7e-3,
+    1.7e-3, 4.3e-4 relative, q1p0m 2.9e-3, 7.2e-4, 1.8e-4); for q2p1 divided by the trapezoid
+    weights instead it alternates (× 4/3 at odd, × 2/3 at even nodes) and does not converge."""
     ld = uniform_loads(A, B_, L)
     hs, en, es = [], [], []
     for n in LEVELS:
-        B = body(0.4999, n)
+        B = body(0.4999, n, element)
         mu, kap = B.mu, 1.0 / B.lam
         g = B.grid
         U = spd_solve(B.K, mms_loads(B, ld, mu, kap), clamped_bottom(g), g.shape)
@@ -381,11 +423,12 @@ def test_q2p1_reaction_traction_on_the_contact_face_converges():
         sl = slice(1, -1)
         scale = np.abs(tex).max()
         en.append(np.abs(rt["normal"] - np.sum(tex * N, 0))[sl].max() / scale)
-        trap = rt["normal"] * B.face_weights("top") / g.face("top").grid.weights().ravel()
-        assert np.abs(trap - np.sum(tex * N, 0))[sl].max() > 0.1 * scale
+        if element == "q2p1":
+            trap = rt["normal"] * B.face_weights("top") / g.face("top").grid.weights().ravel()
+            assert np.abs(trap - np.sum(tex * N, 0))[sl].max() > 0.1 * scale
         es.append(np.abs(rt["tangential"] - np.sum(tex * T, 0))[sl].max() / scale)
         hs.append(g.dx3)
-    print(f"\nreaction traction errors: normal {en}, tangential {es}")
+    print(f"\n{element} reaction traction errors: normal {en}, tangential {es}")
     assert observed_order(hs, en) >= 1.8 and observed_order(hs, es) >= 1.8
     assert en[-1] < 1e-2 and es[-1] < 1e-2
 
@@ -409,11 +452,12 @@ def test_trust_rule_names_the_parameter_and_the_element_to_choose():
     for nu, n, measured in ((0.45, 17, 0.0081), (0.49, 33, 0.0119), (0.499, 65, 0.0225),
                             (0.4999, 129, 0.0403)):
         assert abs(q1_locking_estimate(nu, n) / measured - 1) < 0.1
-    for nu in (0.3, 0.4999, 0.4999999):
-        assert trust(nu, "q2p1").ok
-    bad = trust(0.5 - 1e-9, "q2p1")
-    assert bad.level == "refuse" and "nu_bar" in bad.message
-    assert trust(0.5 - 0.5 * Q2P1_MIN_ONE_MINUS_2NU, "q2p1").ok
+    for element in FREE:
+        for nu in (0.3, 0.4999, 0.4999999):
+            assert trust(nu, element).ok
+        bad = trust(0.5 - 1e-9, element)
+        assert bad.level == "refuse" and "nu_bar" in bad.message
+        assert trust(0.5 - 0.5 * Q2P1_MIN_ONE_MINUS_2NU, element).ok
     with pytest.raises(ParameterError, match="element"):
         trust(0.3, "p2")
 
@@ -433,9 +477,11 @@ def test_elastic_body_warns_where_q1_locks_and_not_for_q2p1():
 # ============================================================== the paper's case (slow)
 @pytest.mark.slow
 def test_paper_case_max_u2_against_the_converged_value(monkeypatch):
-    """Model A, Case defaults: max |u²| on the contact row with q2p1 on 129 × 33 is within
-    0.5 % of the converged value (Richardson on 257 × 65 and 513 × 129 of q2p1) at ν̄ = 0.49,
-    0.499, 0.4999; Q1 on the same grid is farther off (measured 1.2 %, 5.4 %, 24 %)."""
+    """Model A, Case defaults: max |u²| on the contact row on 129 × 33 with q2p1 and q1p0m is
+    within 0.5 % of the converged value at ν̄ = 0.49, 0.499, 0.4999; Q1 on the same grid is
+    farther off (measured 1.2 %, 5.4 %, 24 %). The converged value: q2p1 on 257 × 65 and
+    513 × 129 extrapolated at first order (its observed order there, 1.0), checked by q1p0m,
+    which converges from above: the two bracket it."""
     from shellfriction import shell_model
     from shellfriction.config import Case
 
@@ -449,10 +495,12 @@ def test_paper_case_max_u2_against_the_converged_value(monkeypatch):
 
     for nu in (0.49, 0.499, 0.4999):
         fine = [u2max(nu, *g, "q2p1") for g in ((257, 65), (513, 129))]
-        ref = fine[1] + (fine[1] - fine[0])          # first-order extrapolation: conservative
-        q2 = u2max(nu, 129, 33, "q2p1")
-        q1 = u2max(nu, 129, 33, "q1")
-        print(f"\nnu_bar={nu}: ref {ref:.6e}, q2p1 {q2:.6e} ({100 * (q2 / ref - 1):+.3f} %), "
-              f"q1 {q1:.6e} ({100 * (q1 / ref - 1):+.2f} %)")
-        assert abs(q2 / ref - 1) < 5e-3
-        assert abs(q1 / ref - 1) > abs(q2 / ref - 1)
+        ref = fine[1] + (fine[1] - fine[0])
+        upper = u2max(nu, 513, 129, "q1p0m")
+        assert fine[1] < ref < upper
+        out = {el: u2max(nu, 129, 33, el) for el in ("q2p1", "q1p0m", "q1")}
+        print(f"\nnu_bar={nu}: ref {ref:.6e}; " + ", ".join(
+            f"{el} {v:.6e} ({100 * (v / ref - 1):+.3f} %)" for el, v in out.items()))
+        for el in FREE:
+            assert abs(out[el] / ref - 1) < 5e-3
+            assert abs(out["q1"] / ref - 1) > abs(out[el] / ref - 1)

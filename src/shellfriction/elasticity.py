@@ -19,10 +19,12 @@ for the DOF of component c at corner a. The matrix is symmetric, and positive de
 face is clamped. The same class serves the foundation (x³ ∈ (-L, 0), bottom clamped) and the
 overlying body of Model B (x³ ∈ (0, h)).
 
-Elements (``element=``): "q1" (the default, described above) locks as ν → ½; "q2p1" is the
-locking-free Q2-P1disc discretisation of the same energy (biquadratic displacements on
-macro-cells of 3^d grid nodes, odd node counts, a discontinuous P1 pressure condensed per cell;
-:mod:`shellfriction.mixed`), with the same nodes, DOF layout and SPD stiffness.
+Elements (``element=``): "q1" (the default, described above) locks as ν → ½. Two locking-free
+discretisations of the same energy (:mod:`shellfriction.mixed`), with the same nodes, DOF layout
+and an SPD stiffness, both needing odd node counts: "q2p1" (Q2-P1disc: biquadratic
+displacements on macro-cells of 3^d grid nodes, a discontinuous P1 pressure condensed per cell;
+third order in u) and "q1p0m" (these Q1 displacements and loads with the pressure constant on
+macro-cells of 2^d cells; second order, the trapezoid face weights of "q1").
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ from .chart import FoundationChart
 from .errors import ParameterError
 from .mesh import StructuredGrid
 from .locking import ELEMENTS, warn_if_locking
-from .mixed import MixedQ2P1
+from .mixed import MacroQ1P0, MixedQ2P1
 
 _GAUSS2 = np.array([-1.0, 1.0]) / np.sqrt(3.0)
 #: 2D face aliases kept from the plane code: x² = -π/2 is "left", x² = +π/2 "right"
@@ -73,8 +75,8 @@ class ElasticBody:
     component-major, see :mod:`shellfriction.mesh`).
 
     chart : FoundationChart of dimension d = grid.dim; grid : StructuredGrid (x³ last);
-    lam, mu : Lamé parameters (Pa); element : "q1" (default) or "q2p1" (locking-free, odd node
-    counts, see :mod:`shellfriction.mixed`). An element that locks at ν = λ/(2(λ + μ)) emits a
+    lam, mu : Lamé parameters (Pa); element : "q1" (default), "q2p1" or "q1p0m" (locking-free,
+    odd node counts, see :mod:`shellfriction.mixed`). An element that locks at ν = λ/(2(λ + μ)) emits a
     :class:`~shellfriction.locking.LockingWarning` (:func:`~shellfriction.locking.trust`, with
     the grid's last axis as the thickness)."""
 
@@ -91,20 +93,22 @@ class ElasticBody:
             raise ValueError(f"a {self.chart.d}D chart on a {self.grid.dim}D grid")
         if self.element not in ELEMENTS:
             raise ParameterError("element", self.element, "one of: " + ", ".join(ELEMENTS))
-        if self.element == "q2p1":
-            self._cache["mixed"] = MixedQ2P1(self.chart, self.grid, self.lam, self.mu)
+        if self.element != "q1":
+            cls = MixedQ2P1 if self.element == "q2p1" else MacroQ1P0
+            self._cache["mixed"] = cls(self.chart, self.grid, self.lam, self.mu)
         warn_if_locking(self.lam, self.mu, self.element, self.grid.shape[-1])
 
     @property
     def mixed(self) -> MixedQ2P1 | None:
-        """The Q2-P1disc discretisation (element "q2p1": pressure, quadrature), else None."""
+        """The mixed discretisation of a locking-free element ("q2p1": :class:`MixedQ2P1`,
+        "q1p0m": :class:`MacroQ1P0`; pressure, quadrature, blocks), else None."""
         return self._cache.get("mixed")
 
     def pressure(self, U) -> np.ndarray:
-        """Element "q2p1": the pressure coefficients p_h = -λ Π_h ∇_k u^k (Pa), (cells, d + 1)
-        (:meth:`~shellfriction.mixed.MixedQ2P1.pressure`)."""
+        """Locking-free elements: the pressure coefficients p_h = -λ Π_h ∇_k u^k (Pa), (cells,
+        d + 1) for "q2p1", (macro-cells, 1) for "q1p0m" (:meth:`MixedQ2P1.pressure`)."""
         if self.mixed is None:
-            raise ParameterError("element", self.element, "'q2p1'",
+            raise ParameterError("element", self.element, "'q2p1' or 'q1p0m'",
                                  "the displacement element 'q1' has no pressure unknown")
         return self.mixed.pressure(U)
 
@@ -225,7 +229,7 @@ class ElasticBody:
         """Consistent load of a body force density ``f(*coords) -> (d, ...)`` (N/m³, Cartesian
         components, a function of the curvilinear coordinates): F_(c,a) = ∫ f·g_c N_a √g dx
         (2^d Gauss points per cell; "q2p1": 3^d per macro-cell)."""
-        if self.mixed is not None:
+        if self.element == "q2p1":
             return self.mixed.body_load(f)
         G, flat = self._gauss_geometry
         N, _, _, _ = self._reference
@@ -252,7 +256,7 @@ class ElasticBody:
         (3-point Gauss per face axis; in 2D a face is an edge and dA its arc length; "q2p1":
         its quadratic shape functions, 4 points per face axis)."""
         face = FACE_ALIASES.get(face, face)
-        if self.mixed is not None:
+        if self.element == "q2p1":
             return self.mixed.face_load(face, traction)
         g = self.grid
         F0 = g.face(face)
@@ -356,10 +360,10 @@ class ElasticBody:
 
     def face_weights(self, face: str) -> np.ndarray:
         """Consistent nodal weights ∫ N_a over a face in the parameters (C order over the face's
-        nodes): the tensor trapezoid weights for "q1", Simpson's for "q2p1". A nodal force r_a
-        of a smooth traction t is ≈ t_a √(det g_face) × this weight."""
+        nodes): the tensor trapezoid weights for "q1" and "q1p0m", Simpson's for "q2p1". A nodal
+        force r_a of a smooth traction t is ≈ t_a √(det g_face) × this weight."""
         face = FACE_ALIASES.get(face, face)
-        if self.mixed is not None:
+        if self.element == "q2p1":
             return self.mixed.face_weights(face)
         return self.grid.face(face).grid.weights().ravel()
 

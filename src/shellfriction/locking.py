@@ -1,7 +1,8 @@
 """Which elasticity elements can be trusted where: volumetric locking as ν → ½, stated honestly.
 
-Elements of :class:`~shellfriction.elasticity.ElasticBody`: ``"q1"`` (bilinear, locks) and
-``"q2p1"`` (Q2-P1disc, :mod:`shellfriction.mixed`, uniform in ν, odd node counts). The rule of
+Elements of :class:`~shellfriction.elasticity.ElasticBody`: ``"q1"`` (bilinear, locks),
+``"q2p1"`` (Q2-P1disc) and ``"q1p0m"`` (Q1 with a macro-cell P0 pressure), both
+:mod:`shellfriction.mixed`, uniform in ν, odd node counts. The rule of
 :func:`trust` is measured on the paper's Model A case (Case defaults, ν̄ varied): the relative
 error of max |u²| on the contact row against the converged value (Richardson extrapolation of
 q2p1 on 513 × 129 and 1025 × 257, which Q1's own extrapolation confirms to 0.003 % at ν̄ = 0.49):
@@ -37,7 +38,11 @@ ELEMENTS = {
     "q1": "bilinear (trilinear) displacements, 2^d Gauss points: locks as nu -> 1/2",
     "q2p1": "biquadratic (triquadratic) displacements on 3^d-node macro-cells with a "
             "discontinuous P1 pressure condensed per cell: uniform in nu",
+    "q1p0m": "bilinear (trilinear) displacements with the pressure constant on macro-cells of "
+             "2^d cells, condensed: uniform in nu, the trapezoid face weights of q1",
 }
+#: the locking-free elements (odd node counts: macro-cells of 3 nodes per axis)
+LOCKING_FREE = ("q2p1", "q1p0m")
 
 #: below this ν, Q1 is trusted on any grid (locking is not its dominant error there)
 Q1_TRUSTED_NU = 0.45
@@ -90,9 +95,9 @@ def trust(nu: float, element: str, name: str = "nu_bar", n_thickness: int | None
       (e = 1.15 %, measured 1.19 %) and is trusted from N3 = 65 on (e = 0.48 %, measured
       0.52 %); ν̄ = 0.499 is refused on 129 × 33 (e = 5.0 %, measured 5.4 %) and warned on
       513 × 129 (0.93 %, measured 0.97 %).
-    * "q2p1": uniform in ν (error constant at 0.4999 within 2 % of that at 0.3,
-      tests/test_locking.py); "refuse" only where 1 - 2ν < Q2P1_MIN_ONE_MINUS_2NU = 1e-7 (rounding,
-      see above): ν = 0.4999999 is fine and equals the incompressible limit to 1e-7.
+    * "q2p1", "q1p0m": uniform in ν (error constants at 0.4999 within 2 % and 6 % of those at
+      0.3, tests/test_locking.py); "refuse" only where 1 - 2ν < Q2P1_MIN_ONE_MINUS_2NU = 1e-7
+      (rounding, see above): ν = 0.4999999 is fine and equals the incompressible limit to 1e-7.
     """
     if element not in ELEMENTS:
         raise ParameterError("element", element, "one of: " + ", ".join(ELEMENTS))
@@ -115,7 +120,7 @@ def trust(nu: float, element: str, name: str = "nu_bar", n_thickness: int | None
                      f"where rounding in the condensed stiffness exceeds the discretisation "
                      f"error; choose {name} <= {0.5 - Q2P1_MIN_ONE_MINUS_2NU / 2:.8g} (the "
                      f"incompressible limit to 1e-7)")
-    return Trust("ok", f"{name} = {nu:g} with element 'q2p1'")
+    return Trust("ok", f"{name} = {nu:g} with element {element!r}")
 
 
 def warn_if_locking(lam: float, mu: float, element: str, n_thickness: int | None = None) -> None:
@@ -129,15 +134,16 @@ def warn_if_locking(lam: float, mu: float, element: str, n_thickness: int | None
 # ====================================================================== grid checks
 def odd_count_error(key: str, n, element: str = "q2p1") -> ParameterError | None:
     """The error for a node count ``n`` (Case key ``key``, e.g. "N2", "N3_body") that the
-    element cannot use, or None. q2p1 needs odd counts >= 3 (macro-cells of 3 nodes per axis)."""
-    if element != "q2p1":
+    element cannot use, or None. q2p1 and q1p0m need odd counts >= 3 (macro-cells of 3 nodes
+    per axis)."""
+    if element not in LOCKING_FREE:
         return None
     if isinstance(n, (int, np.integer)) and n >= 3 and n % 2 == 1:
         return None
     m = int(n) if isinstance(n, (int, np.integer)) else 3
     lo, hi = (m - 1, m + 1) if m > 3 else (3, 5)
-    return ParameterError(key, n, "odd integers >= 3 for element 'q2p1'",
-                          f"its biquadratic macro-cells span 3 grid nodes per axis: choose "
+    return ParameterError(key, n, f"odd integers >= 3 for element {element!r}",
+                          f"its macro-cells span 3 grid nodes per axis: choose "
                           f"{key} = {lo} or {hi}, or element = 'q1'")
 
 

@@ -38,6 +38,17 @@ is not inf-sup stable (checkerboard modes; it locks on clamped boundaries); Tayl
 has a continuous pressure that cannot be condensed, so the models would factorise an indefinite
 saddle-point matrix.
 
+A second locking-free element, :class:`MacroQ1P0` ("q1p0m"): the Q1 displacements of the
+"q1" element with the pressure constant on macro-cells of 2^d cells (Q1-iso-Q2 / P0), condensed
+the same way. It is second order only, but its face weights are the trapezoid ones: with
+Model A's shell, whose energy is a nodal (trapezoid) quadrature on the contact face, the
+foundation's nodal reactions then follow the same weights. With "q2p1" they follow Simpson's
+(1/3, 4/3, 2/3, ...), and the mismatch excites the even-odd mode of the face that the shell's
+central differences do not see: measured on the 3D cylinder with symmetric ends (the
+plane-strain limit, N2 = 33, N3 = 9), max |u²| lies 5.2 %, 1.6 %, 0.34 % above the plane value
+for N1 = 5, 9, 17, an O(h₁²) oscillation along x¹ (in the plane the same effect along x² is
+3e-5 relative). "q1p0m" reproduces the plane solution exactly there.
+
 Quadrature: 3^d Gauss points per macro-cell with the exact metric and Christoffel symbols
 (exact for the Q2 products with constant coefficients); face loads 4 points per face axis.
 The incompressible limit itself (λ = ∞, not an SPD problem) is available as the saddle-point
@@ -60,6 +71,7 @@ from .errors import ParameterError
 from .locking import odd_count_error
 from .mesh import StructuredGrid
 
+_G2 = (np.array([-1.0, 1.0]) / np.sqrt(3.0), np.ones(2))
 _G3 = (np.array([-np.sqrt(0.6), 0.0, np.sqrt(0.6)]), np.array([5.0, 8.0, 5.0]) / 9.0)
 _G4 = np.polynomial.legendre.leggauss(4)
 
@@ -119,10 +131,15 @@ class MixedQ2P1:
     grid: StructuredGrid
     lam: float
     mu: float
+    #: element name, displacement degree and the Gauss rule of a cell
+    element = "q2p1"
+    degree = 2
+    rule = _G3
 
     def __post_init__(self):
         for nm, n in zip(self.grid.names, self.grid.shape):
-            err = odd_count_error(f"N{nm[1:]}" if nm.startswith("x") else f"N_{nm}", n)
+            key = f"N{nm[1:]}" if nm.startswith("x") else f"N_{nm}"
+            err = odd_count_error(key, n, self.element)
             if err is not None:
                 raise err
 
@@ -137,11 +154,11 @@ class MixedQ2P1:
     # ------------------------------------------------------------------ cells and quadrature
     @cached_property
     def _reference(self):
-        return tensor_reference(self.dim, 2, *_G3)
+        return tensor_reference(self.dim, self.degree, *self.rule)
 
     @cached_property
     def cell_shape(self) -> tuple:
-        return tuple((n - 1) // 2 for n in self.grid.shape)
+        return tuple((n - 1) // self.degree for n in self.grid.shape)
 
     @property
     def n_cells(self) -> int:
@@ -153,20 +170,20 @@ class MixedQ2P1:
 
     @cached_property
     def cells(self) -> np.ndarray:
-        """Node indices (ne, 3^d) of every macro-cell, cells and local nodes in C order."""
+        """Node indices (ne, (degree + 1)^d) of every cell, cells and local nodes in C order."""
         offs = self._reference[2]
-        idx = 2 * self._lo[:, :, None] + offs.T[:, None, :]
+        idx = self.degree * self._lo[:, :, None] + offs.T[:, None, :]
         return np.ravel_multi_index(tuple(idx), self.grid.shape)
 
     @cached_property
     def _half(self) -> np.ndarray:
-        """Half-widths of the macro-cells per axis (= the grid spacing)."""
-        return np.asarray(self.grid.spacing, float)
+        """Half-widths of the cells per axis (q2p1: the grid spacing)."""
+        return 0.5 * self.degree * np.asarray(self.grid.spacing, float)
 
     @cached_property
     def _gauss_axes(self):
-        return [(x[1:-1:2][:, None] + h * _G3[0][None, :]).ravel()
-                for x, h in zip(self.grid.axes, self._half)]
+        return [(lo + (2 * np.arange(n)[:, None] + 1) * h + h * self.rule[0][None, :]).ravel()
+                for lo, n, h in zip(self.grid.lower, self.cell_shape, self._half)]
 
     @cached_property
     def _gauss_geometry(self):
@@ -174,7 +191,7 @@ class MixedQ2P1:
         axes = self._gauss_axes
         G = self.chart.on_tensor_grid(axes)
         qidx = self._reference[3]
-        tidx = 3 * self._lo[:, :, None] + qidx.T[:, None, :]
+        tidx = len(self.rule[0]) * self._lo[:, :, None] + qidx.T[:, None, :]
         flat = np.ravel_multi_index(tuple(tidx), tuple(len(a) for a in axes))
         return G, flat
 
@@ -220,7 +237,7 @@ class MixedQ2P1:
 
     def _chunks(self):
         ne = self.n_cells
-        na = 3**self.dim
+        na = (self.degree + 1)**self.dim
         step = max(1, 2_000_000 // (len(self._P) * self.dim**3 * na))
         for s in range(0, ne, step):
             yield np.arange(s, min(ne, s + step))
@@ -344,7 +361,7 @@ class MixedQ2P1:
     def face_load(self, face: str, traction) -> np.ndarray:
         """Consistent load F_(c,a) = ∫ t·g_c N_a dA of a Cartesian traction ``traction(*coords)
         -> (d, ...)`` (N/m²) on a face (dA the face's physical area element; 4 Gauss points per
-        face axis on the face's macro-cells)."""
+        face axis on the face's cells)."""
         g = self.grid
         F0 = g.face(face)
         d, nn = self.dim, g.n_nodes
@@ -354,8 +371,9 @@ class MixedQ2P1:
             if k == F0.axis:
                 axes.append(np.array([g.axes[k][0 if F0.side == 0 else -1]]))
             else:
-                x, h = g.axes[k], g.spacing[k]
-                axes.append((x[1:-1:2][:, None] + h * _G4[0][None, :]).ravel())
+                h, n = self._half[k], self.cell_shape[k]
+                axes.append((g.lower[k] + (2 * np.arange(n)[:, None] + 1) * h
+                             + h * _G4[0][None, :]).ravel())
         G = self.chart.on_tensor_grid(axes)
         pts = np.array(np.meshgrid(*axes, indexing="ij"))
         t = np.asarray(traction(*pts), float)
@@ -364,13 +382,13 @@ class MixedQ2P1:
         comp = np.squeeze(np.einsum("i...,ic...->c...", t, G.base) * dA, axis=1 + F0.axis)
         mdim = len(keep)
         fshape = tuple(g.shape[k] for k in keep)
-        cshape = tuple((n - 1) // 2 for n in fshape)
+        cshape = tuple(self.cell_shape[k] for k in keep)
         lo = np.array(np.unravel_index(np.arange(int(np.prod(cshape))), cshape))
-        Nf, _, offs, qidx, W, _ = tensor_reference(mdim, 2, *_G4)
-        wq = W * np.prod([g.spacing[k] for k in keep])
+        Nf, _, offs, qidx, W, _ = tensor_reference(mdim, self.degree, *_G4)
+        wq = W * np.prod([self._half[k] for k in keep])
         tidx = 4 * lo[:, :, None] + qidx.T[:, None, :]
         flat = np.ravel_multi_index(tuple(tidx), tuple(len(axes[k]) for k in keep))
-        cidx = 2 * lo[:, :, None] + offs.T[:, None, :]
+        cidx = self.degree * lo[:, :, None] + offs.T[:, None, :]
         fnodes = F0.nodes[np.ravel_multi_index(tuple(cidx), fshape)]
         F = np.zeros(self.n_dofs)
         for c in range(d):
@@ -380,14 +398,91 @@ class MixedQ2P1:
 
     def face_weights(self, face: str) -> np.ndarray:
         """∫ N_a over the face in the parameters (C order over the face's nodes): the tensor
-        Simpson weights (the consistent area weights of the face's quadratic trace)."""
+        Simpson weights (the consistent area weights of the face's quadratic trace; degree 1:
+        the trapezoid weights)."""
         F0 = self.grid.face(face)
         fg = F0.grid
+        if self.degree == 1:
+            return fg.weights().ravel()
         w = [simpson_weights(n, h) for n, h in zip(fg.shape, fg.spacing)]
         out = w[0]
         for x in w[1:]:
             out = np.multiply.outer(out, x)
         return np.asarray(out).ravel()
+
+
+@dataclass
+class MacroQ1P0(MixedQ2P1):
+    """Q1 displacements on the grid's cells (2^d Gauss points, as the "q1" element) with the
+    pressure constant on macro-cells of 2^d cells (Q1-iso-Q2 / P0, the iso-parametric analogue of
+    the stable Q2-P0 pair; Stenberg's macroelement condition holds: with one pressure per
+    macro-cell the local kernel is the constants), condensed: K = A + λ Bᵀ M⁻¹ B with B the
+    rows ∫_M ∇_k u^k dΩ and M = |M| per macro-cell. Same nodes, DOFs and (trapezoid) face weights
+    as "q1", so a field that is uniform along an axis meets the shell's nodal quadrature exactly
+    (the 3D plane-strain reduction holds under Model A's shell). Odd node counts; displacement
+    error O(h²), pressure O(h) in L² (O(h^1.5) at the macro-cell centres). Pressure
+    coefficients (n_macro, 1); :meth:`quadrature` and :meth:`pressure_at_quadrature` run over
+    the Q1 cells (their macro-cell's value)."""
+
+    element = "q1p0m"
+    degree = 1
+    rule = _G2
+
+    @cached_property
+    def macro_shape(self) -> tuple:
+        return tuple((n - 1) // 2 for n in self.grid.shape)
+
+    @cached_property
+    def _macro(self) -> np.ndarray:
+        """The macro-cell (C order) of every cell."""
+        return np.ravel_multi_index(tuple(self._lo // 2), self.macro_shape)
+
+    @cached_property
+    def _P(self) -> np.ndarray:
+        return np.ones((len(self._reference[5]), 1))
+
+    @cached_property
+    def _assembled(self):
+        As, bs, ms, sels = [], [], [], []
+        for sel in self._chunks():
+            Ae, Be, Me = self._element_blocks(sel)
+            As.append(Ae)
+            bs.append(Be[:, 0])
+            ms.append(Me[:, 0, 0])
+            sels.append(sel)
+        n, nm = self.n_dofs, int(np.prod(self.macro_shape))
+        A = self._scatter(As, sels, self._dofs, self._dofs, (n, n))
+        rows = np.concatenate([np.repeat(self._macro[s], b.shape[1]) for s, b in zip(sels, bs)])
+        cols = np.concatenate([self._dofs(s).ravel() for s in sels])
+        B = sp.csr_matrix((np.concatenate([b.ravel() for b in bs]), (rows, cols)), shape=(nm, n))
+        B.sum_duplicates()
+        M = np.bincount(self._macro[np.concatenate(sels)], weights=np.concatenate(ms),
+                        minlength=nm)
+        return A, B, M
+
+    @cached_property
+    def K(self) -> sp.csr_matrix:
+        """Condensed stiffness A + λ Bᵀ M⁻¹ B (n_dofs × n_dofs, CSR), symmetric."""
+        if not np.isfinite(self.lam):
+            raise ParameterError("lam", self.lam, "finite Lamé parameters",
+                                 "the incompressible limit is not an SPD problem: use blocks()")
+        A, B, M = self._assembled
+        K = (A + self.lam * (B.T @ sp.diags(1.0 / M) @ B)).tocsr()
+        return 0.5 * (K + K.T)
+
+    def blocks(self) -> dict:
+        """As :meth:`MixedQ2P1.blocks`, with one pressure DOF per macro-cell (M diagonal)."""
+        A, B, M = self._assembled
+        return dict(A=A, B=B, M=sp.diags(M, format="csr"))
+
+    def pressure(self, U) -> np.ndarray:
+        """Pressure p_h = -λ Π_h ∇_k u^k (Pa) per macro-cell, (n_macro, 1)."""
+        _, B, M = self._assembled
+        return (-self.lam * (B @ np.asarray(U, float).ravel()) / M)[:, None]
+
+    def pressure_at_quadrature(self, U=None, coef=None) -> np.ndarray:
+        c = self.pressure(U) if coef is None else np.asarray(coef, float).reshape(-1, 1)
+        return np.repeat(c[self._macro], len(self._P), axis=1)
 
 
 def _det(M):
