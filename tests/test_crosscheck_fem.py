@@ -207,13 +207,13 @@ def test_q1_twins_agree(study):
 
 # ------------------------------------------------ the locking-free element against Taylor-Hood
 def locking_study(a, b, load, nu, grids, ref_grid):
-    """Gaps (relative, as above) of the curvilinear q2p1 and q1 solutions to the Cartesian
+    """Gaps (relative, as above) of the curvilinear q2p1, q1p0m and q1 solutions to the Cartesian
     Taylor-Hood twin (an independent locking-free element, ``mixed=True``) on shared vertices."""
     t_T, t_N, _ = LOADS[load]
     ref = solve_cartesian_foundation(a, b, L, E_BAR, nu, t_T, t_N, *ref_grid, order=2, mixed=True)
     ref_norm = np.hypot(*ref.U)
     out = {}
-    for element in ("q2p1", "q1"):
+    for element in ("q2p1", "q1p0m", "q1"):
         hs, top, far, all_ = [], [], [], []
         for N2, N3 in grids:
             with warnings.catch_warnings():
@@ -243,18 +243,18 @@ def locking_study(a, b, load, nu, grids, ref_grid):
     return out
 
 
-def check_locking_study(res, label, final_top, final_all):
-    q, q1 = res["q2p1"], res["q1"]
+def check_locking_study(res, label, final_top, final_all, element="q2p1", locked=20.0):
+    q, q1 = res[element], res["q1"]
     for key in ("top", "far", "all"):
-        print(f"\n{label} [{key}]: q2p1 gaps {np.array2string(100 * q[key], precision=3)} %, "
-              f"order {observed_order(q['hs'], q[key]):.2f}; q1 "
+        print(f"\n{label} [{key}]: {element} gaps {np.array2string(100 * q[key], precision=3)} %,"
+              f" order {observed_order(q['hs'], q[key]):.2f}; q1 "
               f"{np.array2string(100 * q1[key], precision=1)} %")
         assert np.all(np.diff(q[key]) < 0), key
     # the clamped-free corners carry r^0.595 at nu -> 1/2 (root of sin^2(l pi/2) + l^2 = 1):
     # pollution rate 2 x 0.595 = 1.19 on the contact curve and away from the corners
     assert observed_order(q["hs"], q["top"]) >= 1.0 and observed_order(q["hs"], q["far"]) >= 1.0
     assert q["top"][-1] < final_top and q["far"][-1] < final_top and q["all"][-1] < final_all
-    assert np.all(q1["top"] > 20 * q["top"]), "q1 was expected to lock at this nu"
+    assert np.all(q1["top"] > locked * q["top"]), "q1 was expected to lock at this nu"
 
 
 def test_q2p1_agrees_with_the_taylor_hood_twin_near_incompressibility():
@@ -262,10 +262,12 @@ def test_q2p1_agrees_with_the_taylor_hood_twin_near_incompressibility():
     (49, 25) against Taylor-Hood on (97, 49). Measured gaps: contact curve 1.2, 0.60, 0.35 %
     (order 1.1, the pollution rate of the corner singularity), away from the corners 2.5,
     0.86, 0.68 % (order 1.2; the last includes the reference's own error, one refinement
-    finer), all vertices 3.8, 2.4, 1.8 % (the singular corners); q1 is 47 - 71 % off on the
-    contact curve (locked: 59 - 135 times the q2p1 gap)."""
+    finer), all vertices 3.8, 2.4, 1.8 % (the singular corners); q1p0m (second order): contact
+    curve 4.9, 1.8, 0.92 % (order 1.5), away from the corners 4.9, 2.3, 1.2 %; q1 is 47 - 71 %
+    off on the contact curve (locked: 59 - 135 times the q2p1 gap)."""
     res = locking_study(2.0, 3.0, "pressure", 0.4999, [(17, 9), (33, 17), (49, 25)], (97, 49))
     check_locking_study(res, "b=3 pressure nu=0.4999", 0.01, 0.03)
+    check_locking_study(res, "b=3 pressure nu=0.4999", 0.015, 0.03, "q1p0m", 10.0)
 
 
 @pytest.mark.slow
@@ -273,7 +275,9 @@ def test_q2p1_agrees_with_the_taylor_hood_twin_near_incompressibility():
 def test_q2p1_agrees_with_the_taylor_hood_twin_on_finer_grids(b, load):
     """As above on (17, 9), (33, 17), (65, 33) against (129, 65). Measured: b = 3 pressure:
     contact curve 1.23, 0.63, 0.25 %, all vertices 3.8, 2.5, 1.5 %; a = b = 2 shear: 0.77,
-    0.23, 0.07 % and 1.1, 0.67, 0.41 %; q1 43 - 71 % and 19 - 58 % off on the contact curve
-    (59 - 260 times the q2p1 gap)."""
+    0.23, 0.07 % and 1.1, 0.67, 0.41 %; q1p0m: 4.9, 1.9, 0.57 % and 4.9, 2.3, 1.5 % (pressure),
+    1.3, 0.34, 0.08 % and 1.7, 1.1, 0.67 % (shear); q1 43 - 71 % and 19 - 58 % off on the
+    contact curve (59 - 260 times the q2p1 gap)."""
     res = locking_study(2.0, b, load, 0.4999, [(17, 9), (33, 17), (65, 33)], (129, 65))
     check_locking_study(res, f"b={b:g} {load} nu=0.4999", 0.005, 0.02)
+    check_locking_study(res, f"b={b:g} {load} nu=0.4999", 0.01, 0.03, "q1p0m", 10.0)
