@@ -441,3 +441,32 @@ def test_regularised_solutions_converge_to_coulomb_as_eps_vanishes():
     errs = [paper_relative_error(p["result"].u[0], ref[0]) for p in path]
     assert all(b < a for a, b in zip(errs, errs[1:])), errs
     assert errs[0] > 1e-2 and errs[-1] < 1e-5
+
+
+# ============================================================== the whole family (slow)
+@pytest.mark.slow
+def test_capstan_table_classification():
+    """paper/capstan.py's family (2 materials x 3 profiles x nu_F 0.1/0.2/0.5 x 0.5 ... 1.03 of the
+    bound x 2 laws, and the circle at 1.2 ... 2.5): every case up to 0.97 of the bound converges,
+    except the paper's materials (h = 0.125 m) on the circle at nu_F = 0.5, whose body holds
+    only about exp(nu_F pi / (1 + h/(2R))) (measured 0.943 of the bound) and fails with the
+    rigid-sliding diagnosis; every case above the bound fails saying that no static equilibrium
+    exists."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "paper" / "capstan.py"
+    spec = importlib.util.spec_from_file_location("capstan_table", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    _, records = mod.table(101, 21, 5)
+    assert len(records) == 12 + 2 * 3 * 3 * 4 * 2
+    for r in records:
+        frac = r.get("fraction_of_bound", r.get("ratio", 1.0) / bound(r["nu_F"]))
+        if frac > 1.0:
+            assert not r["converged"] and r["path"].startswith("no equilibrium"), r
+        elif r["family"] == "paper's materials" and r["b"] == 2.0 and r["nu_F"] == 0.5 \
+                and frac == 0.97:
+            assert not r["converged"] and r["path"] == "no equilibrium, rigid sliding", r
+        else:
+            assert r["converged"], r
