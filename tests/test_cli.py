@@ -330,6 +330,9 @@ _BAD_3D = {                                   # the dimension-general keys, wher
     "linear_solver": ((), _not_in(("auto", "superlu", "multifrontal", "pardiso", "cholespy",
                                    "amg-cg"))),
     "friction_law": ((), _not_in(getattr(config, "FRICTION_LAWS", ()))),
+    "shell_surface": ((), _not_in(("lower", "mid"))),
+    "bending": ((), _not_in(("on", "off"))),
+    "element": ((), _not_in(("auto", "q1", "q1p0m", "q2p1"))),
 }
 BAD.update({k: v for k, v in _BAD_3D.items() if k in config.KEYS})
 

@@ -330,9 +330,8 @@ def test_3d_model_a_plane_strain_limit_with_the_shell(monkeypatch):
     from shellfriction.config import Case
 
     def run(element, **kw):
-        monkeypatch.setattr(shell_model, "ElasticBody",
-                            functools.partial(ElasticBody, element=element))
-        return np.abs(shell_model.solve(Case(nu_bar=0.25, N2=33, N3=9, **kw)).contact["u2"])
+        return np.abs(shell_model.solve(Case(nu_bar=0.25, N2=33, N3=9, element=element,
+                                             **kw)).contact["u2"])
 
     three = dict(dim=3, N1=5, ends="symmetric")
     plane, solid_ = run("q1p0m"), run("q1p0m", **three)

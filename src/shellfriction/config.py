@@ -27,6 +27,7 @@ import json
 import math
 import numbers
 import tomllib
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Mapping
@@ -36,6 +37,7 @@ import numpy as np
 from .errors import GeometryError, ParameterError, check_range
 from .chart import FoundationChart
 from .geometry import Circle, Ellipse, FormulaProfile, SplineProfile, valid_b_range
+from .locking import ELEMENTS, LockingWarning, check_grid, trust
 from .solvers.linear import available_backends
 from .surfaces import CrossSection, Extruded, FormulaSurface, Limb
 
@@ -65,6 +67,8 @@ _FLOAT_RANGES = {
 #: rounding), and the loads below 1e3 times the foundation's modulus (strains above 1000 are
 #: outside linear elasticity and overflow the rescaled displacements)
 MODULUS_RATIO = (1e-6, 1e6)
+#: element "auto": Q1 up to this Poisson ratio (trusted on any grid there), q1p0m above
+AUTO_Q1_NU = 0.45
 MAX_LOAD_RATIO = 1e3
 #: float fields that may also be None (meaning "the same as another key")
 _OPTIONAL_FLOATS = {"a_end": ((*_POS, "m"), "a"), "b_end": ((*_POS, "m"), "b")}
@@ -123,6 +127,7 @@ class Case:
     # --- solver settings
     linear_solver: str = "auto"  # -, sparse backend: auto (stated rule), superlu, multifrontal, ...
     friction_law: str = "kikuchi-oden"  # -, Model B: kikuchi-oden (the paper's) or coulomb (exact)
+    element: str = "auto"       # -, elasticity element: auto (q1 for nu <= 0.45, else q1p0m), q1, q1p0m, q2p1
     # --- Model A's shell
     shell_surface: str = "lower"  # -, the contact surface is the shell's lower (the paper's) or mid surface
     bending: str = "on"         # -, on: Koiter shell; off: the shell-membrane (no bending energy)
@@ -151,6 +156,8 @@ class Case:
                     raise ParameterError(k, v, "one of: " + ", ".join(SURFACE_KINDS))
                 if k == "ends" and v not in END_KINDS:
                     raise ParameterError(k, v, "one of: " + ", ".join(END_KINDS))
+                if k == "element" and v not in ("auto",) + tuple(ELEMENTS):
+                    raise ParameterError(k, v, "one of: auto, " + ", ".join(ELEMENTS))
                 if k == "shell_surface" and v not in ("lower", "mid"):
                     raise ParameterError(k, v, "one of: lower, mid")
                 if k == "bending" and v not in ("on", "off"):
@@ -169,7 +176,43 @@ class Case:
             object.__setattr__(self, k, v)
         self._check_dimension()
         self._check_ratios()
+        self._check_element()
         self._check_geometry()
+
+    def element_of(self, body: str = "foundation") -> str:
+        """The elasticity element of the foundation ("foundation", by ν̄) or of Model B's
+        overlying body ("body", by ν): the case's ``element``, or for "auto" the stated rule
+        Q1 where it is trusted on any grid (ν ≤ 0.45, :mod:`shellfriction.locking`) and the
+        locking-free q1p0m above."""
+        nu = self.nu_bar if body == "foundation" else self.nu
+        if self.element != "auto":
+            return self.element
+        return "q1" if nu <= AUTO_Q1_NU else "q1p0m"
+
+    def check_body_element(self):
+        """Model B's overlying body: its element's grid and trust (raised by Model B; Model A
+        has no elastic body above the foundation)."""
+        el = self.element_of("body")
+        counts = {"N2": self.N2, "N3_body": self.N3_body} | ({"N1": self.N1}
+                                                             if self.dim == 3 else {})
+        check_grid(el, counts)
+        t = trust(self.nu, el, "nu", n_thickness=self.N3_body, n_key="N3_body")
+        if t.level == "refuse":
+            raise ParameterError("nu", self.nu, "a Poisson ratio the element can be trusted "
+                                 "with", t.message)
+        if t.level == "warn":
+            warnings.warn(t.message, LockingWarning, stacklevel=3)
+
+    def _check_element(self):
+        el = self.element_of("foundation")
+        counts = {"N2": self.N2, "N3": self.N3} | ({"N1": self.N1} if self.dim == 3 else {})
+        check_grid(el, counts)
+        t = trust(self.nu_bar, el, "nu_bar", n_thickness=self.N3, n_key="N3")
+        if t.level == "refuse":
+            raise ParameterError("nu_bar", self.nu_bar, "a Poisson ratio the element can be "
+                                 "trusted with", t.message)
+        if t.level == "warn":
+            warnings.warn(t.message, LockingWarning, stacklevel=3)
 
     def _check_ratios(self):
         lo, hi = MODULUS_RATIO
@@ -334,7 +377,7 @@ KEYS = tuple(f.name for f in dataclasses.fields(Case))
 FLOAT_KEYS = tuple(k for k in KEYS if k in _FLOAT_RANGES)
 INT_KEYS = tuple(k for k in KEYS if k in _INT_RANGES)
 STR_KEYS = ("profile", "profile_y", "profile_z", "surface", "ends", "surface_x", "surface_y",
-            "surface_z", "linear_solver", "friction_law", "shell_surface", "bending")
+            "surface_z", "linear_solver", "friction_law", "shell_surface", "bending", "element")
 UNITS = ({k: r[4] for k, r in _FLOAT_RANGES.items()} | {k: "" for k in INT_KEYS}
          | {k: r[0][4] for k, r in _OPTIONAL_FLOATS.items()}
          | {"surface_x": "m", "surface_y": "m", "surface_z": "m"})
@@ -344,7 +387,7 @@ GROUPS = {"geometry": ("a", "b", "L", "condition_1_tol"), "foundation": ("E_bar"
           "grid": ("N2", "N3", "N3_body", "N1"),
           "three_d": ("dim", "surface", "length", "ends", "a_end", "b_end", "bulge",
                       "surface_x", "surface_y", "surface_z"),
-          "solver": ("linear_solver", "friction_law")}
+          "solver": ("linear_solver", "friction_law", "element")}
 
 
 # ------------------------------------------------------------------------ value checking

@@ -109,12 +109,14 @@ def trust(nu: float, element: str, name: str = "nu_bar", n_thickness: int | None
             level = "warn" if nu <= Q1_REFUSED_NU else "refuse"
             return Trust(level, f"{name} = {nu:g}: the bilinear element 'q1' locks above "
                          f"{Q1_TRUSTED_NU:g} (max |u2| 1.2 % low at 0.49, 5.4 % at 0.499, 24 % "
-                         f"at 0.4999 on 129 x 33, silently); choose element = 'q2p1'")
+                         f"at 0.4999 on 129 x 33, silently); choose element = 'auto' "
+                         f"(q1p0m above nu = 0.45) or 'q2p1'")
         e = q1_locking_estimate(nu, n_thickness) if nu < 0.5 else np.inf
         level = "ok" if e <= TRUST_OK else "warn" if e <= TRUST_WARN else "refuse"
         return Trust(level, f"{name} = {nu:g} with element 'q1' and {n_key} = {n_thickness}: "
                      f"estimated locking error {100 * e:.2g} % (max |u2| of the paper's case; "
-                     f"trusted below {100 * TRUST_OK:g} %); choose element = 'q2p1'", e)
+                     f"trusted below {100 * TRUST_OK:g} %); choose element = 'auto' "
+                     f"(q1p0m) or 'q2p1'", e)
     if 1.0 - 2.0 * nu < Q2P1_MIN_ONE_MINUS_2NU * (1.0 - 1e-9):
         return Trust("refuse", f"{name} = {nu!r}: 1 - 2 {name} < {Q2P1_MIN_ONE_MINUS_2NU:g}, "
                      f"where rounding in the condensed stiffness exceeds the discretisation "

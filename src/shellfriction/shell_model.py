@@ -73,6 +73,12 @@ def foundation_grid(case) -> StructuredGrid:
                           (HALF_PI, 0.0), ("x2", "x3"))
 
 
+def _element(case, body: str = "foundation") -> str:
+    """The case's elasticity element of a body (the Case rule, or Q1 for a bare namespace)."""
+    f = getattr(case, "element_of", None)
+    return f(body) if callable(f) else getattr(case, "element", "q1")
+
+
 def fixed_dofs(grid: StructuredGrid, ends: str = "free") -> np.ndarray:
     """The Dirichlet DOFs: every component on the bottom face; in 3D also every component on
     the end faces x¹ = ±ℓ/2 (``clamped``) or u¹ there (``symmetric``)."""
@@ -141,7 +147,7 @@ def assemble(case) -> ShellSystem:
     chart = case.chart()
     grid = foundation_grid(case)
     d = grid.dim
-    body = ElasticBody(chart, grid, *lame(case.E_bar, case.nu_bar))
+    body = ElasticBody(chart, grid, *lame(case.E_bar, case.nu_bar), element=_element(case))
     face = grid.face("top")
     shell = KoiterShell(chart.surface_chart, face.grid, case.E, case.nu, case.h,
                         bending=getattr(case, "bending", "on") == "on",

@@ -46,7 +46,7 @@ from .interface import LAWS, build, solve_interface
 from .mesh import StructuredGrid
 from .results import Result, SolverInfo
 from .scaling import normalised, rescale
-from .shell_model import fixed_dofs, foundation_grid
+from .shell_model import _element, fixed_dofs, foundation_grid
 from . import two_body_sparse as sparse
 from .two_body_sparse import (TwoBodySystem, assemble, bonded_solution, normal_body_force,  # noqa: F401
                               solve_eps_path, tied_predictor)
@@ -179,6 +179,8 @@ def solve(case, *, friction_law: str | None = None, linear_solver: str | None = 
 
         raise ParameterError("friction_law", law, "one of: " + ", ".join(LAWS))
     dim = int(getattr(case, "dim", 2))
+    if hasattr(case, "check_body_element"):
+        case.check_body_element()
     if options.get("system") is not None or options.get("x0") is not None:
         # a system (or start) assembled by the caller is in the case's own units
         return _solve(case, law, dim, linear_solver, condensed, options)
@@ -314,8 +316,8 @@ def solve_condensed(case, *, law: str = "kikuchi-oden", linear_solver: str | Non
     chart = case.chart()
     gF, gB = foundation_grid(case), body_grid(case)
     ends = str(getattr(case, "ends", "free"))
-    fnd = ElasticBody(chart, gF, *lame(case.E_bar, case.nu_bar))
-    bdy = ElasticBody(chart, gB, *lame(case.E, case.nu))
+    fnd = ElasticBody(chart, gF, *lame(case.E_bar, case.nu_bar), element=_element(case))
+    bdy = ElasticBody(chart, gB, *lame(case.E, case.nu), element=_element(case, "body"))
     free_F = np.setdiff1d(np.arange(fnd.n_dofs), fixed_dofs(gF, ends))
     free_B = np.setdiff1d(np.arange(bdy.n_dofs), body_fixed_dofs(gB, ends))
     fB1 = body_loads(case, bdy, case.tau_max)

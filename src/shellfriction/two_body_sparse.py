@@ -106,7 +106,7 @@ import scipy.sparse as sp
 from .errors import ConvergenceError
 from .elasticity import ElasticBody, lame
 from .friction import kikuchi_oden
-from .mesh import StructuredGrid, trapezoid_weights
+from .mesh import StructuredGrid
 from .results import Result, SolverInfo, runs
 from .solvers.linear import factorize, grid_structure
 from .solvers.newton import newton, sparse_lu_solve
@@ -340,8 +340,10 @@ def assemble(case) -> TwoBodySystem:
     gF = StructuredGrid((N2, int(case.N3)), (-half, -float(case.L)), (half, 0.0), ("x2", "x3"))
     gB = StructuredGrid((N2, int(case.N3_body)), (-half, 0.0), (half, float(case.h)),
                         ("x2", "x3"))
-    fnd = ElasticBody(chart, gF, *lame(case.E_bar, case.nu_bar))
-    bdy = ElasticBody(chart, gB, *lame(case.E, case.nu))
+    from .shell_model import _element
+
+    fnd = ElasticBody(chart, gF, *lame(case.E_bar, case.nu_bar), element=_element(case))
+    bdy = ElasticBody(chart, gB, *lame(case.E, case.nu), element=_element(case, "body"))
     nnF = gF.n_nodes
     bottom = gF.face("bottom").nodes
     free = np.setdiff1d(np.arange(fnd.n_dofs), np.concatenate([bottom, bottom + nnF]))
@@ -379,7 +381,7 @@ def assemble(case) -> TwoBodySystem:
     d_ref = (tau_ref if tau_ref > 0 else 1.0) * 0.5 * np.pi * max(case.a, case.b) \
         / min(case.E, case.E_bar)
     return TwoBodySystem(foundation=fnd, body=bdy, A=A, Ay=Ay, F=F, free=free, iu2=iu2,
-                         iu3=iu3, iv2=iv2, iv3=iv3, il=il, phi=phi, ell=trapezoid_weights(N2, gF.dx2),
+                         iu3=iu3, iv2=iv2, iv3=iv3, il=il, phi=phi, ell=fnd.face_weights("top"),
                          nu_F=float(case.nu_F), f_scale=float(np.linalg.norm(fV)),
                          d_ref=float(d_ref), k_ref=float(case.E_bar) / float(case.L))
 
