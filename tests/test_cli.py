@@ -19,6 +19,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -84,8 +85,9 @@ def check_summary(s: dict, model="shell", N2=31, N3=9):
         assert set(s[k]) == {"value", "x2"}
         assert all(isinstance(v, float) and math.isfinite(v) for v in s[k].values())
     c = s["contact"]
-    extra = {"pressure", "shear"} if model == "two-body" else set()     # Model B's tractions
-    assert {"x2", "u2", "u3", "state"} <= set(c) <= {"x2", "u2", "u3", "state"} | extra
+    loads = {"pressure", "shear"}                     # the interface loads of both models
+    assert {"x2", "u2", "u3", "state"} | loads <= set(c) <= {"x2", "u2", "u3", "state",
+                                                             "tension"} | loads
     assert all(len(c[k]) == N2 for k in c)
     for k in set(c) - {"state"}:
         assert all(isinstance(v, float) and math.isfinite(v) for v in c[k])
@@ -139,7 +141,15 @@ def test_solve_without_json_prints_the_summary_on_stdout(capsys):
                         f"{s['min_u3']['x2']:+.3f} rad")
     intervals = " and ".join(f"[{a:+.3f}, {b:+.3f}]" for a, b in s["limiting_equilibrium"])
     assert s["limiting_equilibrium"] and lines[3] == f"  limiting equilibrium on {intervals} rad"
-    assert lines[4].startswith("  solver: converged in ") and len(lines) == 5
+    p = np.asarray(s["contact"]["pressure"])
+    i = int(np.argmax(p))
+    assert lines[4].startswith(f"  pressure = {p[i]:.4g} Pa peak at x2 = "
+                               f"{s['contact']['x2'][i]:+.3f} rad, mean ")
+    assert "Laplace's law kappa T within " in lines[4] and lines[4].endswith(" % where bonded")
+    t = np.abs(s["contact"]["shear"])
+    assert lines[5].startswith(f"  shear    = {t.max():.4g} Pa max |t.e2| at x2 = ")
+    assert lines[6].startswith("  tension  = ") and lines[6].endswith(" N/m")
+    assert lines[7].startswith("  solver: converged in ") and len(lines) == 8
     rc, out_q, err = run(capsys, "solve", *TINY, "-q")
     assert (rc, err) == (0, "") and out_q.splitlines()[:4] == lines[:4]
 
@@ -486,9 +496,19 @@ def test_two_body_out_and_compare(tmp_path, capsys, two_body):
     assert all(math.isfinite(v) and 0 <= v < 1 for v in (rel["u2"], rel["u3"]))
     rc, text, err = run(capsys, "compare", *TINY, "--set", "N3_body=5")
     assert (rc, err) == (0, "")
-    assert text.splitlines() == [
+    lines = text.splitlines()
+    assert lines[:2] == [
         f"relative error (the paper's, section 3.2): u2 {rel['u2']:.4g}, u3 {rel['u3']:.4g}",
         f"max-norm relative error: u2 {mx['u2']:.4g}, u3 {mx['u3']:.4g}"]
+    pa = max(s["shell"]["contact"]["pressure"])
+    pb = max(s["two_body"]["contact"]["pressure"])
+    assert lines[2].startswith(f"peak interface pressure (Pa): Model A {pa:.4g} at x2 = ")
+    assert f", Model B {pb:.4g} at x2 = " in lines[2]
+    assert lines[3].startswith("mean interface pressure (Pa): Model A ")
+    assert lines[4].startswith("tension (N/m): Model A ") and len(lines) == 5
+    rc, text, err = run(capsys, "compare", *TINY, "--set", "N3_body=5", "--units", "mmHg")
+    assert rc == 0 and text.splitlines()[2].startswith(
+        f"peak interface pressure (mmHg): Model A {pa / 133.322387415:.4g} at x2 = ")
 
 
 # =================================================================================== sweep
@@ -497,7 +517,12 @@ def test_sweep_writes_cases_manifest_table_and_plots(tmp_path, capsys):
     rc, out, err = run(capsys, "sweep", "--param", "nu_F", "--values", "0.5,2", "--task",
                        "shell", *TINY, "--out", out_dir, "--workers", "1", "-q")
     assert (rc, err) == (0, "")
-    assert out == f"sweep nu_F: 2 of 2 cases ok (0 resumed); table in {out_dir / 'table.csv'}\n"
+    lines = out.splitlines()
+    assert lines[0] == f"sweep nu_F: 2 of 2 cases ok (0 resumed); table in {out_dir / 'table.csv'}"
+    # the loads table of the finished cases (pressure and shear in Pa, the default unit)
+    assert lines[1].split() == ["nu_F", "model", "peak", "p", "mean", "p", "max", "|shear|",
+                                "(pressure", "and", "shear", "in", "Pa)"]
+    assert [ln.split()[:2] for ln in lines[2:]] == [["0.5", "A"], ["2.0", "A"]]
     cases = sorted(out_dir.glob("case_*.json"))
     assert [p.name for p in cases] == ["case_000_nu_F=0.5.json", "case_001_nu_F=2.json"]
     assert sorted(p.name for p in out_dir.iterdir()) == [
@@ -507,6 +532,9 @@ def test_sweep_writes_cases_manifest_table_and_plots(tmp_path, capsys):
         assert rec["status"] == "ok" and rec["param"] == "nu_F" and rec["value"] == v
         assert rec["case"]["nu_F"] == v and rec["case"]["N2"] == 21
         check_summary(rec["result"], N2=21, N3=7)
+        row = lines[2 + [0.5, 2.0].index(v)].split()
+        assert float(row[2]) == pytest.approx(max(rec["result"]["contact"]["pressure"]),
+                                              rel=1e-3)
     man = json.loads((out_dir / "manifest.json").read_text())
     assert man["status"] == "complete" and man["param"] == "nu_F"
     assert man["values"] == [0.5, 2.0] and man["task"] == "shell"
@@ -553,10 +581,30 @@ def test_plot_result_file(result_nc, tmp_path, capsys):
     assert rc == 0 and out == "" and "Traceback" not in err
     names = sorted(p.name for p in (tmp_path / "figs").iterdir())
     assert names == ["shell_contact.pdf", "shell_contact.png", "shell_fields.pdf",
-                     "shell_fields.png"]
+                     "shell_fields.png", "shell_loads.pdf", "shell_loads.png"]
     for n in names:
         head = (tmp_path / "figs" / n).read_bytes()[:8]
         assert head.startswith(PNG if n.endswith(".png") else PDF)
+
+
+def test_units_option(result_nc, tmp_path, capsys):
+    """--units mmHg: the printed pressure and shear and the loads figure in mmHg; the files stay
+    SI; an unknown unit is one error line, exit status 2."""
+    rc, out, err = run(capsys, "solve", *TINY, "--units", "mmHg", "--json")
+    s = strict_json(out)
+    p_pa = max(s["contact"]["pressure"])                  # the JSON stays SI
+    rc, out, err = run(capsys, "solve", *TINY, "--units", "mmHg")
+    assert rc == 0
+    line = next(ln for ln in out.splitlines() if ln.startswith("  pressure = "))
+    assert line.startswith(f"  pressure = {p_pa / 133.322387415:.4g} mmHg peak at ")
+    assert " mmHg max |t.e2| at " in out
+    rc, out, err = run(capsys, "plot", result_nc, "--out", tmp_path / "f", "--units", "mmHg")
+    assert rc == 0 and (tmp_path / "f" / "shell_loads.png").exists()
+    for cmd in (["solve", *TINY], ["compare", *TINY], ["plot", result_nc],
+                ["sweep", "--param", "nu_F", "--values", "1", "--out", tmp_path / "sw", *TINY]):
+        rc, out, err = run(capsys, *cmd, "--units", "psi")
+        line = assert_one_error_line(rc, out, err, key=None)
+        assert rc == 2 and "--units" in line and "'psi'" in line and "mmHg" in line
 
 
 def test_plot_missing_or_bad_file_refused(tmp_path, capsys):
@@ -593,7 +641,9 @@ def test_sweep_with_a_failed_case_exits_3_and_keeps_the_others(tmp_path, capsys,
     rc, out, err = run(capsys, "sweep", "--param", "nu_F", "--values", "0.5,2,3", "--task",
                        "shell", *TINY, "--out", out_dir, "--workers", "1", "-q")
     assert rc == 3
-    assert out == f"sweep nu_F: 2 of 3 cases ok (0 resumed); table in {out_dir / 'table.csv'}\n"
+    lines = out.splitlines()
+    assert lines[0] == f"sweep nu_F: 2 of 3 cases ok (0 resumed); table in {out_dir / 'table.csv'}"
+    assert [ln.split()[0] for ln in lines[2:]] == ["0.5", "3.0"]    # loads of the finished ones
     lines = err.splitlines()
     assert lines[0] == "failed: nu_F = 2.0: SolverError: friction QP: no convergence"
     assert lines[-1] == (f"shellfriction: error: 1 of 3 cases failed; their errors are in "

@@ -19,7 +19,7 @@ pytest.importorskip("matplotlib")
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
-from shellfriction import Case, plot, shell_model, two_body  # noqa: E402
+from shellfriction import Case, loads, loadsplot, plot, shell_model, two_body  # noqa: E402
 from shellfriction.config import DELTA_KEYS, FLOAT_KEYS, INT_KEYS  # noqa: E402
 from shellfriction.sweep import PAPER_SWEEPS  # noqa: E402
 
@@ -203,9 +203,11 @@ def test_plot_result_both_models_writes_files(results, tmp_path):
         paths = plot.plot_result(res, tmp_path / "figs")
         names = [p.name for p in paths]
         assert names == [f"{res.model}_fields.png", f"{res.model}_fields.pdf",
-                         f"{res.model}_contact.png", f"{res.model}_contact.pdf"]
+                         f"{res.model}_contact.png", f"{res.model}_contact.pdf",
+                         f"{res.model}_loads.png", f"{res.model}_loads.pdf"]
         check_pair(paths[:2], plot.FIGSIZE_FIELDS)
-        check_pair(paths[2:], size)
+        check_pair(paths[2:4], size)
+        check_pair(paths[4:], loadsplot.FIGSIZE_LOADS)
     if "matplotlib.pyplot" in sys.modules:     # nothing left open in pyplot
         assert sys.modules["matplotlib.pyplot"].get_fignums() == []
 
@@ -366,3 +368,88 @@ def test_deformed_figure_needs_a_3d_result(results, tmp_path):
         with pytest.raises(ParameterError, match=r"result\.dim.*3"):
             plot.plot_deformed(res, tmp_path / "d")
     assert list(tmp_path.iterdir()) == []
+
+
+# ---------------------------------------------------------------------------- interface loads
+@pytest.mark.parametrize("units", ["Pa", "mmHg"])
+def test_loads_figure_both_models(results, units):
+    """Pressure beside Laplace's law, shear and tension against x², the pressure and shear in
+    the unit asked for (the drawn data are the SI arrays divided by the unit), the state-1
+    zones shaded; inside the frame, symbols not code names."""
+    for res in results:
+        fig = plot.loads_figure(res, units=units)
+        axes = fig.axes
+        assert len(axes) == 3
+        ylabels = [ax.get_ylabel() for ax in axes]
+        assert ylabels[0] == f"pressure ({units})" and ylabels[2] == "tension $T$ (N/m)"
+        assert ylabels[1].endswith(f"({units})")
+        c = res.contact
+        f = loads.PRESSURE_UNITS[units]
+        by_label = {ln.get_label(): ln for ln in axes[0].get_lines()}
+        assert set(by_label) >= {"interface pressure $p$", r"Laplace's law $\kappa T$"}
+        assert np.allclose(by_label["interface pressure $p$"].get_ydata(), c["pressure"] / f)
+        assert np.allclose(by_label[r"Laplace's law $\kappa T$"].get_ydata(), c["laplace"] / f)
+        data = [ln for ln in axes[1].get_lines() if len(ln.get_xdata()) == len(c["x2"])]
+        assert np.allclose(data[0].get_ydata(), c["shear"] / f)
+        data = [ln for ln in axes[2].get_lines() if len(ln.get_xdata()) == len(c["x2"])]
+        assert np.allclose(data[0].get_ydata(), c["tension"])
+        n_zones = len(res.limiting_intervals())
+        assert n_zones > 0 and len(axes[0].patches) == n_zones
+        assert f"{plot._states(res)[1]} zones" in legend_labels(fig)
+        check_inside_frame(fig)
+        check_no_code_names(fig)
+        fig.clear()
+
+
+def test_loads_caption_states_units_and_laplace(results):
+    a, b = results
+    cap = plot.loads_caption(a, "mmHg")
+    pmax = float(a.contact["pressure"].max()) / loads.MMHG
+    assert f"Peak pressure {pmax:.4g} mmHg" in cap and "1 mmHg = 133.322 Pa" in cap
+    assert "from its reaction on x³ = 0" in cap and "limiting equilibrium" in cap
+    dev = loadsplot.laplace_deviation(a)
+    assert f"|p − κT| ≤ {100 * dev:.2g} % of κT" in cap
+    capb = plot.loads_caption(b)
+    assert "Model B" in capb and "1 mmHg" not in capb and "stick away from the ends" in capb
+    with pytest.raises(Exception, match="'units' = 'bar'"):
+        plot.loads_caption(a, "bar")
+
+
+def test_laplace_deviation_of_a_bonded_membrane():
+    res = shell_model.solve(Case(bending="off", nu_F=1e6, **COARSE))
+    assert loadsplot.laplace_deviation(res) < 1e-9
+    assert "|p − κT| ≤ " in plot.loads_caption(res)
+
+
+def test_plot_loads_refuses_a_result_without_loads(results, tmp_path):
+    res = copy.copy(results[0])
+    res.contact = {k: v for k, v in res.contact.items() if k not in ("tension", "shear")}
+    with pytest.raises(Exception, match="result.contact"):
+        plot.plot_loads(res, tmp_path / "x")
+    assert [p.name for p in plot.plot_result(res, tmp_path)][-1] == "shell_contact.pdf"
+    with pytest.raises(Exception, match="'units' = 'atm'"):
+        plot.plot_result(results[0], tmp_path, units="atm")
+
+
+def test_loads_figure_3d(tmp_path):
+    """3D: pressure, hoop shear and hoop tension maps over (x¹, s) with their units, and p
+    beside -b_αβN^αβ along the mid cross-section."""
+    res = shell_model.solve(Case(dim=3, N1=5, N2=17, N3=5, ends="symmetric", bending="off",
+                                 nu_F=1e3))
+    fig = plot.loads_figure(res, units="kPa")
+    assert len(fig.axes) == 7                              # 4 panels and 3 colour bars
+    labels = " ".join(ax.get_ylabel() for ax in fig.axes)
+    for text in ("pressure $p$ (kPa)", "hoop shear", "hoop tension $T$ (N/m)"):
+        assert text in labels, labels
+    ax = next(a for a in fig.axes if a.get_title().endswith("Laplace's law"))
+    p, lap = (ln.get_ydata() for ln in ax.get_lines())
+    i = int(np.argmin(np.abs(res.contact["x1"])))
+    assert np.allclose(p, res.contact["pressure"][i] / 1000.0)
+    assert np.allclose(lap, res.contact["laplace"][i] / 1000.0)
+    assert np.allclose(p[3:-3], lap[3:-3], rtol=1e-6)      # a bonded membrane: Laplace's law
+    check_inside_frame(fig)
+    fig.clear()
+    cap = plot.loads_caption(res, "kPa")
+    assert "N1 × N2 × N3 = 5 × 17 × 5" in cap and "unrolled contact surface" in cap
+    paths = plot.plot_loads(res, tmp_path / "l3")
+    check_pair(paths, loadsplot.FIGSIZE_LOADS_3D)

@@ -94,7 +94,8 @@ def exact_arc_length(result, n=4001):
 # ---------------------------------------------------------------------------- files
 def test_plot_result_3d_writes_three_figures(limb, tmp_path):
     paths = plot.plot_result(limb, tmp_path / "figs")
-    assert [p.name for p in paths] == [f"shell_{k}.{e}" for k in ("fields", "contact", "deformed")
+    assert [p.name for p in paths] == [f"shell_{k}.{e}" for k in ("fields", "contact", "deformed",
+                                                                  "loads")
                                        for e in ("png", "pdf")]
     sizes = (plot3d.FIGSIZE_FIELDS_3D, plot3d.FIGSIZE_CONTACT_3D,
              deformedplot.FIGSIZE_DEFORMED)
@@ -247,7 +248,7 @@ def test_model_b_figures(limb_b, limb, tmp_path):
     assert "ε = 1e-10 m" in cap
     paths = plot.plot_result(limb_b, tmp_path)
     assert [p.name for p in paths][::2] == ["two-body_fields.png", "two-body_contact.png",
-                                            "two-body_deformed.png"]
+                                            "two-body_deformed.png", "two-body_loads.png"]
 
 
 # ---------------------------------------------------------------------------- deformed

@@ -36,6 +36,7 @@ from pathlib import Path
 
 from . import errors
 from .cliparse import Parser, did_you_mean, keys_help, positive_int
+from .clitext import compare_text, summary_text, sweep_loads_table
 from .errors import ParameterError, ShellFrictionError, SolverError
 
 log = logging.getLogger("shellfriction")
@@ -66,6 +67,14 @@ def _memory_arg(p):
                    "has")
 
 
+def _units_arg(p):
+    from .loads import PRESSURE_UNITS
+
+    p.add_argument("--units", default="Pa", choices=list(PRESSURE_UNITS),
+                   help="unit of the interface pressure and shear in the printed tables and "
+                   "the figures (default Pa; 1 mmHg = 133.322 Pa); files stay SI")
+
+
 def _common(p):
     g = p.add_mutually_exclusive_group()
     g.add_argument("-q", "--quiet", action="store_true",
@@ -93,6 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, metavar="DIR",
                    help="write <model>.nc, .vts, .json (and the plots) in DIR")
     p.add_argument("--plot", action="store_true", help="also write the plots (needs --out)")
+    _units_arg(p)
     _memory_arg(p)
     _common(p)
 
@@ -102,6 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
     _case_args(p)
     p.add_argument("--json", action="store_true", help="print the JSON summary on stdout")
     p.add_argument("--out", type=Path, metavar="DIR", help="write both results and compare.json")
+    _units_arg(p)
     _memory_arg(p)
     _common(p)
 
@@ -119,6 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://host:port")
     p.add_argument("--no-resume", action="store_true", help="recompute finished cases")
     p.add_argument("--plot", action="store_true", help="also plot the relative-error curves")
+    _units_arg(p)
     _memory_arg(p)
     _common(p)
 
@@ -126,6 +138,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("path", type=Path)
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="where the figures go (default: beside the file / in the directory)")
+    _units_arg(p)
     _common(p)
 
     p = sub.add_parser("paper", help="regenerate the paper's Figs. 4-11 and a report")
@@ -195,43 +208,6 @@ def _emit(obj):
     sys.stdout.write(json.dumps(_to_jsonable(obj, strict=True), allow_nan=False) + "\n")
 
 
-def _intervals(ivs) -> str:
-    return " and ".join(f"[{a:+.3f}, {b:+.3f}]" for a, b in ivs) + " rad" if ivs else "nowhere"
-
-
-def _is_intervals(ivs) -> bool:
-    return isinstance(ivs, list) and all(
-        isinstance(iv, (list, tuple)) and len(iv) == 2 and
-        all(isinstance(v, (int, float)) for v in iv) for iv in ivs)
-
-
-def _at(d: dict) -> str:
-    where = [f"x1 = {d['x1']:+.3f}"] if "x1" in d else []
-    return ", ".join(where + [f"x2 = {d['x2']:+.3f} rad"])
-
-
-def summary_text(s: dict) -> str:
-    """The human-readable summary of one result (``solve`` without ``--json``): the extreme
-    displacements and where, the sliding zone (intervals rounded to 3 decimals), the solver."""
-    model = s["model"]
-    name = "Model A (shell)" if model == "shell" else "Model B (two-body)"
-    sliding = "limiting equilibrium" if model == "shell" else "slip"
-    g = s["grid"]
-    ivs = s.get("limiting_equilibrium")
-    if _is_intervals(ivs):
-        zone = _intervals(ivs)
-    else:
-        zone = f"a fraction {s.get('limiting_fraction', float('nan')):.3g} of the contact nodes"
-    sv = s["solver"]
-    return "\n".join([
-        f"{name} on {' x '.join(g)} = {' x '.join(str(v) for v in g.values())}",
-        f"  max |u2| = {s['max_abs_u2']['value']:.4e} rad at {_at(s['max_abs_u2'])}",
-        f"  min u3   = {s['min_u3']['value']:.4e} m at {_at(s['min_u3'])}",
-        f"  {sliding} on {zone}",
-        f"  solver: {sv['status']} in {sv['iterations']} iterations, {sv['seconds']:.2f} s",
-    ])
-
-
 def _check_status(s: dict, what: str = "") -> None:
     status = s["solver"]["status"]
     if status != "converged":
@@ -253,13 +229,15 @@ def cmd_solve(ns):
         if ns.plot:
             from .plot import plot_result
 
-            plot_result(res, ns.out)
+            plot_result(res, ns.out, units=ns.units)
         log.info("wrote %s", ", ".join(str(p) for p in paths.values()))
     s = res.summary()
     if ns.json:
         _emit(s)
     else:
-        print(summary_text(s))
+        from .loads import load_summary
+
+        print(summary_text(s, ns.units, load_summary(res.contact)))
     _check_status(s)
 
 
@@ -280,9 +258,10 @@ def cmd_compare(ns):
     if ns.json:
         _emit(s)
     else:
-        r, m = s["relative_error"], s["max_norm_error"]
-        print(f"relative error (the paper's, section 3.2): u2 {r['u2']:.4g}, u3 {r['u3']:.4g}\n"
-              f"max-norm relative error: u2 {m['u2']:.4g}, u3 {m['u3']:.4g}")
+        from .loads import load_summary
+
+        print(compare_text(s, load_summary(c.shell.contact), load_summary(c.two_body.contact),
+                           ns.units))
     _check_status(s["shell"], "Model A")
     _check_status(s["two_body"], "Model B")
 
@@ -307,6 +286,8 @@ def cmd_sweep(ns):
     n, n_ok = len(res.values), int(res.ok.sum())
     print(f"sweep {ns.param}: {n_ok} of {n} cases ok ({len(res.resumed)} resumed); "
           f"table in {Path(ns.out) / 'table.csv'}")
+    for line in sweep_loads_table(res.records, ns.param, ns.units):
+        print(line)
     failed = res.failed()
     if not failed:
         return 0
@@ -386,7 +367,7 @@ def cmd_plot(ns):
             why = (str(exc).splitlines() or [type(exc).__name__])[0]
             raise ParameterError("path", str(path), "a shellfriction result file (.nc)",
                                  f"{type(exc).__name__}: {why}") from None
-        out = plot.plot_result(res, ns.out or path.parent)
+        out = plot.plot_result(res, ns.out or path.parent, units=ns.units)
     for p in out:
         log.info("wrote %s", p)
 

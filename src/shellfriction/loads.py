@@ -30,7 +30,7 @@ How they are computed:
   only the interface forces, so the pressure equals Model B's λ/area to rounding); the tension
   is the resultant of the body's stress through its thickness, T = ∫₀ʰ σ_(22) (|g₁|/|a₁|) dx³
   (physical components, the shifter |g₁|/|a₁| = 1 in the plane), from second-order differences
-  of the body's nodal field and the trapezoid rule across the body. For a ring on a circle
+  of the body's nodal field (one-sided at its faces) and the trapezoid rule across the body. For a ring on a circle
   without shear this is exactly p R = ∫ σ_θθ dr.
 
 Units of pressure for tables and figures (:func:`to_units`): "Pa", "kPa" or "mmHg"
@@ -43,6 +43,9 @@ import numpy as np
 
 from .errors import ParameterError
 
+HALF_PI = 0.5 * np.pi
+#: Laplace's law is compared away from the ends of the contact curve: |x²| ≤ π/2 - this (rad)
+LAPLACE_MARGIN = 0.2
 #: one conventional millimetre of mercury in pascals (13.5951 g/cm³ × 9.80665 m/s² × 1 mm)
 MMHG = 133.322387415
 #: pressure units of the tables and figures: name -> pascals per unit
@@ -178,7 +181,9 @@ def body_force(bdy, V) -> np.ndarray:
     G = bdy.chart.on_tensor_grid(g.axes)
     gm = G.g.reshape(d, d, -1)
     gi = G.ginv.reshape(d, d, -1)
-    grad = np.array([[g.D(i, 1) @ u[l] for i in range(d)] for l in range(d)])   # ∂_i u^l
+    uf = u.reshape((d,) + tuple(g.shape))
+    grad = np.array([[np.gradient(uf[l], g.axes[i], axis=i, edge_order=2).ravel()
+                      for i in range(d)] for l in range(d)])                     # ∂_i u^l
     cov = grad + np.einsum("likn,kn->lin", G.Gamma.reshape(d, d, d, -1), u)      # ∇_i u^l
     low = np.einsum("jln,lin->ijn", gm, cov)                                     # g_jl ∇_i u^l
     E = 0.5 * (low + low.swapaxes(0, 1))
@@ -229,3 +234,63 @@ def two_body_loads(fnd, bdy, U, V) -> dict:
 def face_arrays(loads: dict, shape) -> dict:
     """The flat load arrays reshaped to the contact face ``shape``."""
     return {k: np.asarray(v, float).reshape(shape) for k, v in loads.items()}
+
+
+# ============================================================================== summaries
+def _where(contact, idx) -> dict:
+    x2 = np.asarray(contact["x2"], float)
+    out = {"x2": float(x2[idx[-1]])}
+    if len(idx) == 2 and "x1" in contact:
+        out = {"x1": float(np.asarray(contact["x1"], float)[idx[0]]), **out}
+    return out
+
+
+def _grid_weights(contact, shape) -> np.ndarray:
+    """Tensor trapezoid weights of the contact coordinates ((x¹,) x²) for arrays of ``shape``."""
+    def trap(x):
+        x = np.asarray(x, float)
+        if x.size < 2:
+            return np.ones(x.size)
+        d = np.diff(x)
+        return 0.5 * (np.r_[d, 0.0] + np.r_[0.0, d])
+    w = trap(contact["x2"])
+    if len(shape) == 2:
+        w = np.outer(trap(contact["x1"]) if "x1" in contact else np.ones(shape[0]), w)
+    return np.broadcast_to(w, shape)
+
+
+def load_summary(contact: dict) -> dict:
+    """Scalars of the interface loads of a contact dict (arrays or the JSON lists of
+    ``Result.summary()["contact"]``), SI: the peak pressure and where (``pressure_max``), the
+    area-weighted mean pressure (``pressure_mean``; without ``area``, e.g. from a JSON summary,
+    the trapezoid weights of the parameters x², x¹: exact on a circle), the
+    largest |shear| and where, the tension range, and, where the dict has ``laplace`` and
+    ``state``, the largest |p - κT| / max κT over the state-0 nodes (Model A: bonded, Model B:
+    stick) with |x²| ≤ π/2 - :data:`LAPLACE_MARGIN` (``laplace_deviation``, None if there is
+    none). Keys absent from the dict are left out."""
+    out = {}
+    if "pressure" in contact:
+        p = np.asarray(contact["pressure"], float)
+        i = np.unravel_index(int(np.argmax(p)), p.shape)
+        out["pressure_max"] = {"value": float(p[i]), **_where(contact, i)}
+        w = np.asarray(contact["area"], float) if "area" in contact else _grid_weights(
+            contact, p.shape)
+        out["pressure_mean"] = float(np.sum(w * p) / np.sum(w))
+    if "shear" in contact:
+        t = np.asarray(contact["shear"], float)
+        i = np.unravel_index(int(np.argmax(np.abs(t))), t.shape)
+        out["shear_max_abs"] = {"value": float(abs(t[i])), **_where(contact, i)}
+    if "tension" in contact:
+        T = np.asarray(contact["tension"], float)
+        out["tension_min"], out["tension_max"] = float(T.min()), float(T.max())
+    if "laplace" in contact and "pressure" in contact and "state" in contact:
+        x2 = np.asarray(contact["x2"], float)
+        p, kT = np.asarray(contact["pressure"], float), np.asarray(contact["laplace"], float)
+        st = np.asarray(contact["state"])
+        if st.dtype.kind not in "biu":                   # state names of the JSON summary
+            st = np.where(np.isin(st, ("bonded", "stick")), 0, 1)
+        sel = (st == 0) & np.broadcast_to(np.abs(x2) <= HALF_PI - LAPLACE_MARGIN, st.shape)
+        out["laplace_deviation"] = (float(np.max(np.abs(p - kT)[sel])
+                                        / max(float(np.max(np.abs(kT[sel]))), 1e-300))
+                                    if sel.any() else None)
+    return out

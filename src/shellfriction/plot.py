@@ -48,7 +48,7 @@ __all__ = ["DPI", "STYLE", "FIGSIZE_FIELDS", "FIGSIZE_CONTACT", "FIGSIZE_CONTACT
            "param_label", "paper_default", "scale_note", "fields_figure", "contact_figure",
            "sweep_figure", "plot_fields", "plot_contact", "plot_sweep", "plot_result",
            "fields_caption", "contact_caption", "sweep_caption", "deformed_figure",
-           "plot_deformed", "deformed_caption"]
+           "plot_deformed", "deformed_caption", "loads_figure", "plot_loads", "loads_caption"]
 
 DPI = 150
 #: figure sizes in inches (width, height); PNG pixel size = round(size * DPI)
@@ -388,6 +388,45 @@ def plot_deformed(result, path, scale: float | None = None,
     return _styled(deformed_figure, path, result, scale, title)
 
 
+# ============================================================================ interface loads
+def loads_figure(result, title: str | None = None, units: str = "Pa"):
+    """The figure of :func:`plot_loads`, unsaved (built in :mod:`shellfriction.loadsplot`)."""
+    from .loadsplot import loads_figure as build
+
+    return build(result, title, units)
+
+
+def loads_caption(result, units: str = "Pa") -> str:
+    """Caption of the loads figure (plain text, with this result's numbers in ``units``)."""
+    from .loadsplot import loads_caption as caption
+
+    return caption(result, units)
+
+
+def plot_loads(result, path, title: str | None = None, units: str = "Pa") -> list[Path]:
+    """The interface loads of :mod:`shellfriction.loads` along the contact curve: the pressure
+    on the foundation beside Laplace's law κT, the shear and the thin body's tension, with the
+    state-1 zones shaded (3D: maps on the unrolled contact surface and Laplace's law along the
+    mid cross-section). ``units``: "Pa" (default), "kPa" or "mmHg" for the pressure and shear
+    (1 mmHg = 133.322 Pa); the tension is in N/m. A result without interface loads (a file
+    written before they existed) is refused naming ``result.contact``. Returns
+    ``[png, pdf]``."""
+    from .loads import check_units
+
+    check_units(units)
+    if not has_loads(result):
+        from .errors import ParameterError
+
+        raise ParameterError("result.contact", sorted(result.contact), "a contact dict with "
+                             "pressure, shear, tension (shellfriction >= the interface loads)")
+    return _styled(loads_figure, path, result, title, units)
+
+
+def has_loads(result) -> bool:
+    """Does the result carry the interface loads (pressure, shear, tension)?"""
+    return all(k in (result.contact or {}) for k in ("pressure", "shear", "tension"))
+
+
 # ==================================================================================== sweeps
 def sweep_figure(table, param: str, log: bool | None = None, *, logy="auto",
                  xlabel: str | None = None, title: str | None = None):
@@ -422,10 +461,14 @@ def sweep_caption(param: str) -> str:
 
 
 # ==================================================================================== bundle
-def plot_result(result, outdir) -> list[Path]:
+def plot_result(result, outdir, units: str = "Pa") -> list[Path]:
     """Write ``<model>_fields.png/.pdf`` and ``<model>_contact.png/.pdf`` into ``outdir``
-    (created if needed), and for a 3D result also ``<model>_deformed.png/.pdf``; returns the
-    paths (four, six in 3D) in that order."""
+    (created if needed), for a 3D result also ``<model>_deformed.png/.pdf``, and where the
+    result carries the interface loads ``<model>_loads.png/.pdf`` (:func:`plot_loads`, pressure
+    and shear in ``units``); returns the paths (six, eight in 3D) in that order."""
+    from .loads import check_units
+
+    check_units(units)
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     stem = str(result.model)
@@ -433,4 +476,6 @@ def plot_result(result, outdir) -> list[Path]:
            + plot_contact(result, outdir / f"{stem}_contact"))
     if result.dim == 3:
         out += plot_deformed(result, outdir / f"{stem}_deformed")
+    if has_loads(result):
+        out += plot_loads(result, outdir / f"{stem}_loads", units=units)
     return out
