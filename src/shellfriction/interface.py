@@ -343,6 +343,15 @@ def coulomb_to_ko(I: Interface, C: Interface, zc) -> np.ndarray:
     return np.concatenate([u, np.linalg.solve(I.R, s)])
 
 
+def ko_to_coulomb(C: Interface, K: Interface, zk) -> np.ndarray:
+    """An exact-Coulomb start from a Kikuchi–Oden solution: the same displacements and slips,
+    and the friction forces of the regularised law, t = -ν_F λ⁺ g_ε(s)."""
+    u, w, _ = K.split(zk)
+    v = K.body_face(u, w)
+    t = K.ko(K.R @ w, K.lam_T((K.SB @ v - K.gB)[K.iN]))[0]
+    return np.concatenate([u, w, t])
+
+
 def _newton(I: Interface, z0, tol, max_iter, stall_window=8):
     from .solvers.newton import newton
 
@@ -358,89 +367,85 @@ def _failure(message, z, history, stages, diagnosis, iterations) -> ConvergenceE
 
 
 def solve_interface(I: Interface, *, tol: float = 1e-10, fast_iter: int = 25,
-                    polish_iter: int = 12, max_steps: int = 80) -> InterfaceSolution:
+                    polish_iter: int = 12, max_steps: int = 60) -> InterfaceSolution:
     """Semismooth Newton on the interface equations (see the module docstring) at the target
-    loads, with two starts:
+    loads, from these starts in turn (each answer is a Newton solution of the exact equations):
 
     1. the bonded (tied) start, Newton for at most ``fast_iter`` steps (it converges in 2-7 on
        the paper's sweeps);
-    2. otherwise the fixed point on the friction bounds (:func:`shellfriction.tresca.fixed_point`:
-       a convex Tresca problem per step, solved exactly by an interior-point method, so no guess
-       of the stick set is needed), each step followed by the Newton polish (``polish_iter``
-       steps) as soon as the stick set repeats. For Kikuchi–Oden the exact Coulomb solution is
-       found first (the ε -> 0 limit, better conditioned) and Newton is started from it; if that
-       fails, the fixed point with the Kikuchi–Oden (Huber) Tresca problem.
+    2. the other law's bonded Newton solution: for Coulomb the Kikuchi–Oden one (its friction
+       forces as the start), for Kikuchi–Oden the exact Coulomb solution found by steps 1-3 for
+       Coulomb (the ε -> 0 limit; at the stick nodes the slips that carry its forces);
+    3. the fixed point on the friction bounds (:func:`shellfriction.tresca.fixed_point`: a convex
+       Tresca problem per step, solved exactly by an interior-point method, so no guess of the
+       stick set is needed; semismooth Newton on the bounds), then Newton from its Tresca
+       solution (``polish_iter`` steps); for Kikuchi–Oden with its own (Huber) Tresca problem.
 
-    The answer is always a Newton solution of the exact equations (residual below ``tol``, the
-    branch partition unchanged over the last step). Raises ConvergenceError with ``.z`` (the last
-    iterate), ``.history``, ``.stages`` and ``.diagnosis`` (:func:`shellfriction.tresca.diagnose`
-    of the last Tresca step: stick nodes, the regularising spring's share of the friction,
-    rigid sliding)."""
+    Raises ConvergenceError with ``.z`` (the last iterate), ``.history``, ``.stages``,
+    ``.iterations`` and ``.diagnosis`` (:func:`shellfriction.tresca.diagnose` of the last Tresca
+    step: stick nodes, the regularising spring's share of the friction, rigid sliding)."""
+    return _solve(I, tol, fast_iter, polish_iter, max_steps, predictor=True)
+
+
+def _solve(I, tol, fast_iter, polish_iter, max_steps, predictor) -> InterfaceSolution:
     from .tresca import fixed_point
 
     t0 = time.perf_counter()
     history, stages = [], []
+    total = 0
     I.theta = 1.0
-    nr = _newton(I, I.tied(), tol, fast_iter)
-    history += nr.history
-    stages.append(dict(stage="tied", law=I.law, iterations=nr.iterations,
-                       converged=nr.converged, residual=nr.history[-1]))
-    if nr.converged:
-        return InterfaceSolution(nr.x, nr.iterations, history, stages, "newton+tied",
-                                 time.perf_counter() - t0)
-    total = nr.iterations
-    last = nr.x
 
-    def polish_for(J):
-        return lambda z0: _newton(J, z0, tol, polish_iter)
-
-    def run_fixed_point(J, **kw):
+    def newton_from(J, z0, start, iters):
         nonlocal total
-        fp = fixed_point(J, polish_for(J), tol=tol, max_steps=max_steps, **kw)
-        history.extend(fp.history)
-        total += fp.newton_iterations
-        stages.extend(dict(stage="tresca", law=J.law, eps=kw.get("eps", 0.0), **st)
-                      for st in fp.steps)
-        return fp
-
-    if I.law == "coulomb":
-        fp = run_fixed_point(I)
-        if fp.z is not None:
-            return InterfaceSolution(fp.z, total, history, stages, "newton+tresca-fixed-point",
-                                     time.perf_counter() - t0)
-        raise _failure(fp.message, fp.z_last if fp.z_last is not None else last, history, stages,
-                       fp.diagnosis, total)
-    # Kikuchi-Oden: through the exact Coulomb solution (its eps -> 0 limit)
-    C = replace(I, law="coulomb")
-    try:
-        sc = solve_interface(C, tol=tol, fast_iter=fast_iter, polish_iter=polish_iter,
-                             max_steps=max_steps)
-    except ConvergenceError as exc:
-        history += exc.history
-        stages += exc.stages
-        total += exc.iterations
-        if exc.diagnosis.get("rigid_sliding"):    # no equilibrium: conclusive for both laws
-            raise _failure(str(exc), exc.z, history, stages, exc.diagnosis, total) from None
-        sc = None
-    if sc is not None:
-        history += sc.history
-        stages += sc.stages
-        total += sc.iterations
-        nr = _newton(I, coulomb_to_ko(I, C, sc.z), tol, max(fast_iter, 20))
-        history += nr.history
+        nr = _newton(J, z0, tol, iters)
+        history.extend(nr.history)
         total += nr.iterations
-        stages.append(dict(stage="from-coulomb", law=I.law, iterations=nr.iterations,
+        stages.append(dict(stage=start, law=J.law, iterations=nr.iterations,
                            converged=nr.converged, residual=nr.history[-1]))
-        if nr.converged:
-            return InterfaceSolution(nr.x, total, history, stages, "newton+coulomb-predictor",
-                                     time.perf_counter() - t0)
-        last = nr.x
-    # the fixed point with the Kikuchi-Oden (Huber) Tresca problem
-    zs = None if sc is None else C.split(sc.z)
-    fp = run_fixed_point(I, eps=I.eps,
-                         z_start=None if zs is None else np.concatenate(zs[:2]))
+        return nr
+
+    def done(z, method):
+        return InterfaceSolution(z, total, history, stages, method, time.perf_counter() - t0)
+
+    nr = newton_from(I, I.tied(), "tied", fast_iter)
+    if nr.converged:
+        return done(nr.x, "newton+tied")
+    last = nr.x
+    other = replace(I, law="kikuchi-oden" if I.law == "coulomb" else "coulomb")
+    z_other = None
+    if I.law == "coulomb" and predictor:
+        nk = newton_from(other, other.tied(), "tied", fast_iter)
+        if nk.converged:
+            z_other = np.concatenate(other.split(nk.x)[:2])
+            nr = newton_from(I, ko_to_coulomb(I, other, nk.x), "from-kikuchi-oden",
+                             max(fast_iter, 20))
+            if nr.converged:
+                return done(nr.x, "newton+kikuchi-oden-predictor")
+    elif I.law == "kikuchi-oden":
+        try:
+            sc = _solve(other, tol, fast_iter, polish_iter, max_steps, predictor=False)
+        except ConvergenceError as exc:
+            history.extend(exc.history)
+            stages.extend(exc.stages)
+            total += exc.iterations
+            if exc.diagnosis.get("rigid_sliding"):    # no equilibrium: conclusive for both laws
+                raise _failure(str(exc), exc.z, history, stages, exc.diagnosis, total) from None
+        else:
+            history.extend(sc.history)
+            stages.extend(sc.stages)
+            total += sc.iterations
+            z_other = np.concatenate(other.split(sc.z)[:2])
+            nr = newton_from(I, coulomb_to_ko(I, other, sc.z), "from-coulomb", max(fast_iter, 20))
+            if nr.converged:
+                return done(nr.x, "newton+coulomb-predictor")
+            last = nr.x
+    fp = fixed_point(I, lambda z0: _newton(I, z0, tol, polish_iter), tol=tol,
+                     max_steps=max_steps, eps=I.eps if I.law == "kikuchi-oden" else 0.0,
+                     z_start=z_other)
+    history.extend(fp.history)
+    total += fp.newton_iterations
+    stages.extend(dict(stage="tresca", law=I.law, **st) for st in fp.steps)
     if fp.z is not None:
-        return InterfaceSolution(fp.z, total, history, stages, "newton+tresca-fixed-point",
-                                 time.perf_counter() - t0)
+        return done(fp.z, "newton+tresca-fixed-point")
     raise _failure(fp.message, fp.z_last if fp.z_last is not None else last, history, stages,
-                       fp.diagnosis, total)
+                   fp.diagnosis, total)

@@ -22,15 +22,23 @@ interior-point method :func:`~shellfriction.solvers.socqp.solve_socqp` on the se
 form (one cone (r_k, a_k), r_k ≥ |a_k|, per node with g_k > 0, cost g_k r_k; for ε > 0 the slip
 is s_k = a_k + c_k with the quadratic cost g_k |c_k|²/(2ε), which is exactly Huber's function).
 
-The fixed point (Panagiotopoulos' iteration for Coulomb friction): g⁰ = ν_F λ⁺ of the bonded
-solution; g^{n+1} = ν_F λ⁺(s(g^n)), λ the normal force the Tresca solution implies. As soon as
-the stick set repeats (or the bounds change by less than 1 %), the semismooth Newton method on
-the exact equations is started from the Tresca solution (its "polish": one or two steps once the
-branch partition is right, since the equations are piecewise linear in 2D); the answer is that
-Newton solution, exact to the Newton tolerance, never the Tresca iterate itself. For a thin
-membrane the iteration is Picard's for the capstan equation T' = ±ν_F T κ, which converges like
-the exponential series (measured: 2–14 fixed-point steps on the capstan family up to 0.97 of
-the bound).
+The fixed point on the bounds. Model B is the equation Φ(g) = g - ν_F λ⁺(s(g)) = 0 for the bounds
+g per node, s(g) the Tresca solution and λ the normal force it implies (λ is affine in s).
+Panagiotopoulos' iteration g ← ν_F λ⁺(s(g)) (Picard) converges for a thin membrane like the
+exponential series of the capstan equation T' = ±ν_F T κ, but not in general: at ν_F ≈ 2 with a
+stiff foundation it falls into a period-2 oscillation between a sliding and a sticking state
+(measured). So the bounds are updated by semismooth Newton on Φ: s(g) is piecewise affine, and on
+the branch partition of the Tresca solution ds/dg follows from one linear solve, (A + D) ds =
+-c dg on the nodes not in Coulomb stick (D, c the derivatives ∂t/∂s, ∂t/∂g of the friction force
+t(s, g) of the law: on the sliding branch g (I - ŝŝᵀ)/|s| and ŝ; on the Kikuchi–Oden stick branch
+g/ε I and s/ε), so J = I - ν_F H(λ) ∂λ/∂s ds/dg. Each step takes the Newton step in g (kept ≥ 0)
+with backtracking on |Φ| (every trial one Tresca solve), or, where that fails, the best trial or
+the Picard step. Once |Φ| is below 1 % of the bounds (or the stick set repeats), the semismooth
+Newton method on the exact equations is started from the Tresca solution (its "polish": one step
+once the branch partition is right, since the equations are piecewise linear in 2D); the answer
+is that Newton solution, exact to the Newton tolerance, never the Tresca iterate itself
+(measured: 2–7 steps on the capstan family up to 0.97 of the bound and on random cases up to
+ν_F = 2.3, τ_max/τ₀ = 44, Ē = 1e6 Pa, where Picard oscillates).
 
 Rigid modes. On a circle the body's rotation about the centre has (to rounding) no elastic
 stiffness: A is singular and, where the current bounds cannot hold the load, the Tresca problem
@@ -79,6 +87,12 @@ class SlipProblem:
         self.a_max = float(np.abs(np.diag(self.A0)).max()) if I.nW else 1.0
         self.nodes = np.unique(I.node_T)
         self.blocks = [np.flatnonzero(I.node_T == k) for k in self.nodes]
+        # λ = Λ s + λ₀: the normal force is affine in the slips
+        Lw = I.SB[np.ix_(I.iN, I.iT)] - I.SB[I.iN] @ sla.cho_solve(self.cf, self.Huw)
+        self.Lam = Lw @ self.Rinv
+        pos = np.full(I.n_nodes, -1)
+        pos[I.node_N] = np.arange(I.node_N.size)
+        self.row_N = pos[self.nodes]                # the λ entry of each node (-1: none)
         self.set_spring(spring)
 
     def set_spring(self, spring: float):
@@ -97,6 +111,43 @@ class SlipProblem:
     def normal_force(self, z, gB):
         I = self.I
         return (I.SB @ I.body_face(z[:I.nU], z[I.nU:I.nU + I.nW]) - gB)[I.iN]
+
+    def node_lambda(self, lam) -> np.ndarray:
+        """λ per node of ``nodes`` (0 where the node has no normal DOF)."""
+        return np.where(self.row_N >= 0, lam[np.maximum(self.row_N, 0)], 0.0)
+
+    def residual(self, g, s, gB, eps: float = 0.0):
+        """Φ(g) = g - ν_F λ⁺(s) and its generalised Jacobian on the branch partition of the
+        Tresca solution s of the bounds g (see the module docstring)."""
+        I = self.I
+        lam = self.node_lambda(self.normal_force(self.z(s, gB), gB))
+        Phi = g - I.nu_F * np.maximum(lam, 0.0)
+        nW, N = s.size, self.nodes.size
+        D = np.zeros((nW, nW))
+        c = np.zeros((nW, N))
+        free = np.zeros(nW, bool)
+        ns = self.slip_norms(s)
+        tiny = 1e-6 * max(float(ns.max()) if ns.size else 0.0, 1e-300)
+        for j, bl in enumerate(self.blocks):
+            sk, nk = s[bl], ns[j]
+            if eps > 0 and nk < eps:                        # Kikuchi-Oden stick branch
+                D[np.ix_(bl, bl)] = g[j] / eps * np.eye(bl.size)
+                c[bl, j] = sk / eps
+            elif eps > 0 or nk > tiny:                      # sliding: t = g s/|s|
+                sh = sk / nk
+                D[np.ix_(bl, bl)] = g[j] * (np.eye(bl.size) - np.outer(sh, sh)) / nk
+                c[bl, j] = sh
+            else:                                           # Coulomb stick: s = 0
+                continue
+            free[bl] = True
+        dsdg = np.zeros((nW, N))
+        F = np.flatnonzero(free)
+        if F.size:
+            dsdg[F] = np.linalg.solve(self.A[np.ix_(F, F)] + D[np.ix_(F, F)], -c[F])
+        dlam = self.Lam @ dsdg
+        dlam = np.where((self.row_N >= 0)[:, None], dlam[np.maximum(self.row_N, 0)], 0.0)
+        J = np.eye(N) - I.nu_F * (lam > 0)[:, None] * dlam
+        return Phi, J
 
     def bounds(self, lam) -> np.ndarray:
         """g = ν_F λ⁺ per node of ``nodes``."""
@@ -178,14 +229,14 @@ def diagnose(P: SlipProblem, s, g) -> dict:
 
 
 def fixed_point(I, polish, *, z_start=None, g0=None, eps: float = 0.0, tol: float = 1e-10,
-                max_steps: int = 80, spring: float = SPRING, trigger: float = 1e-2,
+                max_steps: int = 60, spring: float = SPRING, trigger: float = 1e-2,
                 P: SlipProblem | None = None) -> FixedPoint:
-    """The fixed point on the friction bounds with Newton polish (module docstring) for the
-    interface ``I`` at its current load shape. ``polish(z0) -> NewtonResult`` runs the exact
-    Newton method from z0 (layout of ``I``: (u, w) or (u, w, t)); ``eps`` selects the Tresca
-    problem (0: exact Coulomb, > 0: Kikuchi–Oden's Huber function). Start: ``g0`` (per node), or
-    ν_F λ⁺ of ``z_start``, or of the bonded solution. Never raises for non-convergence: the
-    returned ``z`` is None then, with the diagnosis of the last step."""
+    """Semismooth Newton on the bounds with Newton polish (module docstring) for the interface
+    ``I`` at its current load shape. ``polish(z0) -> NewtonResult`` runs the exact Newton method
+    from z0 (layout of ``I``: (u, w) or (u, w, t)); ``eps`` selects the Tresca problem (0: exact
+    Coulomb, > 0: Kikuchi–Oden's Huber function). Start: ``g0`` (per node), or ν_F λ⁺ of
+    ``z_start``, or of the bonded solution. Never raises for non-convergence: the returned ``z``
+    is None then, with the diagnosis of the last step."""
     t0 = time.perf_counter()
     P = P if P is not None else SlipProblem(I, spring)
     gB = I.gB
@@ -197,24 +248,27 @@ def fixed_point(I, polish, *, z_start=None, g0=None, eps: float = 0.0, tol: floa
             u = sla.cho_solve(P.cf, gB)
             z_start = np.concatenate([u, np.zeros(I.nW)])
         g = P.bounds(P.normal_force(z_start, gB))
+
+    def evaluate(gg):
+        ss, rec = P.solve(gg, gB, eps)
+        Phi, J = P.residual(gg, ss, gB, eps)
+        return ss, rec, Phi, J
+
+    s, rec, Phi, J = evaluate(g)
     prev_stick = last_polish = None
-    s = np.zeros(I.nW)
     for k in range(max_steps):
-        s, rec = P.solve(g, gB, eps)
-        z = P.z(s, gB)
-        g_new = P.bounds(P.normal_force(z, gB))
-        scale = max(float(g_new.max()), float(g.max()), 1e-300)
-        dg = float(np.abs(g_new - g).max()) / scale
+        scale = max(float(np.abs(g).max()), float(np.abs(g - Phi).max()), 1e-300)
+        change = float(np.abs(Phi).max()) / scale
         ns = P.slip_norms(s)
         stick = tuple(np.flatnonzero(ns <= (eps if eps > 0 else 1e-6 * max(ns.max(), 1e-300))))
-        zf = _full(I, z, gB)
+        zf = _full(I, P.z(s, gB), gB)
         out.z_last = zf
         step = dict(step=k, ipm_iterations=rec.iterations, ipm_residual=rec.residual,
-                    change=dg, stick_nodes=len(stick), spring=P.spring,
+                    change=change, stick_nodes=len(stick), spring=P.spring,
                     merit=I.norm(I.residual(zf, jacobian=False)[0]))
-        want = stick == prev_stick or dg < trigger
+        want = stick == prev_stick or change < trigger
         if want and last_polish is not None and last_polish[0] == stick \
-                and dg > 1e-3 * last_polish[1]:
+                and change > 1e-3 * last_polish[1]:
             want = False                          # the same polish failed with these bounds
         if want:
             nr = polish(zf)
@@ -229,21 +283,44 @@ def fixed_point(I, polish, *, z_start=None, g0=None, eps: float = 0.0, tol: floa
                 out.message = (f"fixed point on the friction bounds: {k + 1} Tresca steps, "
                                f"Newton polish {nr.iterations} steps")
                 return out
-            last_polish = (stick, dg)
+            last_polish = (stick, change)
         out.steps.append(step)
         prev_stick = stick
-        if dg < 1e-8 and diagnose(P, s, g)["rigid_sliding"]:
+        if change < 1e-8 and diagnose(P, s, g)["rigid_sliding"]:
             break                                 # conclusive: the spring holds the body
-        if dg < 1e-13:
+        if change < 1e-13:
             if P.spring / 100.0 < SPRING_MIN:
                 break
             P.set_spring(P.spring / 100.0)
             prev_stick = last_polish = None
-        g = g_new
+            s, rec, Phi, J = evaluate(g)
+            continue
+        # the Newton step on the bounds, with backtracking on |Phi|; else the best trial or
+        # the Picard step g - Phi
+        r0 = float(np.linalg.norm(Phi))
+        try:
+            dg = np.linalg.solve(J, -Phi)
+            ok = bool(np.all(np.isfinite(dg)))
+        except np.linalg.LinAlgError:
+            ok = False
+        trials = []                                 # (|Phi|, kind, (g, s, rec, Phi, J))
+        a = 1.0
+        while ok and a >= 1.0 / 16.0:
+            gt = np.maximum(g + a * dg, 0.0)
+            trial = (gt, *evaluate(gt))
+            trials.append((float(np.linalg.norm(trial[3])), f"newton {a:g}", trial))
+            if trials[-1][0] <= (1.0 - 1e-4 * a) * r0:
+                break
+            a *= 0.5
+        if not trials or min(t[0] for t in trials) > r0:
+            gp = np.maximum(g - Phi, 0.0)
+            trial = (gp, *evaluate(gp))
+            trials.append((float(np.linalg.norm(trial[3])), "picard", trial))
+        _, step["update"], (g, s, rec, Phi, J) = min(trials, key=lambda t: t[0])
     out.diagnosis = diagnose(P, s, g)
     out.seconds = time.perf_counter() - t0
     out.message = (f"the fixed point on the friction bounds did not give an exact solution in "
-                   f"{len(out.steps)} steps (last change of the bounds "
+                   f"{len(out.steps)} steps (last relative residual of the bounds "
                    f"{out.steps[-1]['change']:.2e}, spring {P.spring:.0e})")
     return out
 
