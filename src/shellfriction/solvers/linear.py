@@ -166,11 +166,12 @@ def _splu(A, permc_spec):
 
 class SuperLUFactorization(_Base):
     """scipy SuperLU (see the module docstring). ``column_solves``: solve a block column by
-    column (measured faster than SuperLU's block solve, benchmarks/linear_solvers.txt)."""
+    column instead of SuperLU's block solve (which was measured 2-3x faster with scipy 1.17, in
+    2D and 3D: benchmarks/linear_solvers.txt)."""
 
     backend = "superlu"
 
-    def __init__(self, A, *, schur=None, structure=None, column_solves: bool = True):
+    def __init__(self, A, *, schur=None, structure=None, column_solves: bool = False):
         t0 = time.perf_counter()
         A = sp.csc_matrix(A, dtype=float)
         self.n = n = A.shape[0]
