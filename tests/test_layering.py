@@ -64,7 +64,7 @@ GROUP_OF_MODULE = {
     "sweep": "apps", "plot": "apps", "paper": "apps",
     "dirlock": "apps", "workers": "apps", "sweep_plan": "apps", "interrupts": "apps",
     "contactplot": "apps", "plot3d": "apps", "deformedplot": "apps", "sweepplot": "apps",
-    "loadsplot": "apps",
+    "loadsplot": "apps", "thickness_study": "apps",
     "api": "api",
     "cli": "cli", "cliparse": "cli",
     "clitext": "cli",

@@ -177,3 +177,97 @@ def test_compare_json_at_coarse_grid(capsys):
         assert 0 < s["relative_error"][comp] < 1
         assert np.isfinite(s["max_norm_error"][comp])
     assert s["shell"]["model"] == "shell" and s["two_body"]["model"] == "two-body"
+
+
+# ------------------------------------------------------------------ the δh study
+def test_report_has_the_loads_and_the_thickness_study(study):
+    """run_paper also writes the default case's interface loads and the δh study of the shell
+    variants, with its tables and the written answer in the report."""
+    out, rep = study
+    for fig in (4, 5):
+        assert (out / f"fig{fig}_loads.png").stat().st_size > 10_000
+    for name in ("fig8_variants", "fig8_profiles"):
+        assert (out / f"{name}.png").stat().st_size > 10_000
+        assert (out / f"{name}.pdf").read_bytes()[:4] == b"%PDF"
+    text = (out / "report.md").read_text()
+    assert "## The open question: do the models agree better for thicker shells?" in text
+    assert "### The answer" in text and "interface pressure" in text
+    ts = rep["thickness_study"]
+    assert ts["values"] == SWEEPS["delta_h"] and ts["variants"] == ["lower", "mid", "membrane"]
+    assert ts["grid"] == dict(N2=COARSE["N2"], N3=COARSE["N3"], N3_body=COARSE["N3_body"])
+    for p in ts["points"]:
+        assert set(p["variants"]) == {"lower", "mid", "membrane"}
+        assert f"| {p['delta_h']:.4g} | " in text
+    # the paper's Fig. 8 curve is the study's lower-surface RE (same cases, same grid)
+    rows = {float(r["delta_h"]): r for r in csv.DictReader(open(out / "fig8_delta_h.csv"))}
+    for p in ts["points"]:
+        r = rows[p["delta_h"]]
+        assert p["variants"]["lower"]["re"] == pytest.approx(
+            [float(r["rel_u2"]), float(r["rel_u3"])], rel=1e-9)
+
+
+@pytest.fixture(scope="module")
+def dh_study():
+    from shellfriction import thickness_study as ts
+
+    return ts.run_study(values=[1 / 32, 1 / 8, 1 / 4], grid=(41, 9, 5), progress=False)
+
+
+def test_thickness_study_numbers(dh_study):
+    """The parts of the error are what they say: RE of independent solves, the bonded Model A
+    solution is the unconstrained one, energy shares sum to one (no bending energy in the
+    membrane), the friction set carries no load where Model A has no limiting node, the zone
+    fractions follow from the masks."""
+    from shellfriction import shell_model, two_body
+    from shellfriction import thickness_study as ts
+    from shellfriction.compare import relative_error
+
+    base = Case(N2=41, N3=9, N3_body=5)
+    p = dh_study["points"][0]
+    case = base.with_param("delta_h", 1 / 32)
+    A = shell_model.solve(case.replace(bending="off"))
+    B = two_body.solve(case)
+    e = relative_error(A, B)
+    assert p["variants"]["membrane"]["re"] == pytest.approx([e["u2"], e["u3"]], rel=1e-9)
+    Ab = shell_model.solve(case.replace(bending="off", nu_F=ts.BONDED_NU_F))
+    assert np.allclose(Ab.u, A.u_bonded, atol=1e-9 * np.abs(A.u_bonded).max())
+    for q in dh_study["points"]:
+        zb = np.asarray(q["two_body"]["zone_mask"])
+        for v, r in q["variants"].items():
+            en = r["energy"]
+            assert sum(en.values()) == pytest.approx(1.0)
+            assert (en["bending"] == 0) == (v == "membrane")
+            za = np.asarray(r["zone_mask"])
+            if not za.any():
+                assert r["cone_share"] == 0 and r["re_friction"] == [0.0, 0.0]
+            assert (r["zones_disagree"] > 0) == bool((za ^ zb).any())
+            assert r["zones_cover"] >= r["zones_disagree"]
+            assert 0 <= r["re_share_zones"][0] <= 1 and 0 <= r["re_share_zones"][1] <= 1
+            assert r["re_bonded"][0] < r["re"][0] or not (za.any() or zb.any())
+    thin, thick = dh_study["points"][0], dh_study["points"][-1]
+    assert thin["two_body"]["coulomb_demand"] > thick["two_body"]["coulomb_demand"]
+
+
+def test_thickness_study_answer_follows_the_data(dh_study):
+    """The written answer says what the numbers say: the paper's contradiction on this coarse
+    study persists for every variant (RE falls as δh grows) and the bonded errors fall as the
+    shell thins; reversed synthetic curves turn the verdicts and the text round."""
+    import copy
+
+    from shellfriction import thickness_study as ts
+
+    for v in dh_study["variants"]:
+        assert dh_study["verdicts"][v]["persists"]
+    text = ts.render_study(dh_study)
+    assert "**The contradiction persists** for 3 of 3 variants" in text
+    assert "**It is not the shell theory.**" in text
+    fake = copy.deepcopy(dh_study)
+    for p in fake["points"]:                  # errors growing with δh: the claim's opposite
+        for r in p["variants"].values():
+            r["re"] = [1e-3 * p["delta_h"], 2e-3 * p["delta_h"]]
+            r["re_bonded"] = [0.5 / p["delta_h"], 0.6 / p["delta_h"]]
+    fake["verdicts"] = ts.verdicts(fake)
+    assert not any(fake["verdicts"][v]["persists"] for v in fake["variants"])
+    text = ts.render_study(fake)
+    assert "The contradiction persists" not in text
+    assert "It does not persist for" in text and "It is not the shell theory" not in text

@@ -147,6 +147,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="a coarse grid (a few minutes)")
     p.add_argument("--workers", type=positive_int, default=None)
     p.add_argument("--scheduler", default=None)
+    _units_arg(p)
     _memory_arg(p)
     _common(p)
     return ap
@@ -378,7 +379,7 @@ def cmd_paper(ns):
     _out_dir(ns.out)
     kw = _memory(run_paper, ns)
     run_paper(ns.out, quick=ns.quick, workers=ns.workers, scheduler=ns.scheduler,
-              progress=not ns.quiet, **kw)
+              progress=not ns.quiet, units=ns.units, **kw)
 
 
 def _pin_blas():

@@ -3,6 +3,11 @@
 * Fig. 4 / Fig. 5: the foundation fields of Model A / Model B at the paper's default case, over
   the physical cross-section, and along the contact curve with the contact states;
 * Figs. 6–11: the relative errors of u² and u³ against ν_F, δτ, δh, δE, δν and δb;
+* the interface loads of the default case (``fig4_loads``, ``fig5_loads``: pressure beside
+  Laplace's law, shear, tension; :mod:`shellfriction.loads`);
+* the paper's open question (:mod:`shellfriction.thickness_study`): Fig. 8 for each shell
+  variant of Model A, with and without friction, where and why the models differ, and the
+  written answer (``fig8_variants``, ``fig8_profiles``, a section of the report);
 * the numbers behind each figure as CSV, and ``report.md`` putting the computed numbers beside
   the paper's quoted ones, judging each of the paper's six trend claims (section 3.2) step by
   step (:func:`judge_trend`, :data:`STEP_THRESHOLD`: "yes" / "partly" with the ranges where it
@@ -217,10 +222,12 @@ def _sweep_title(fig: int, param: str) -> str:
 
 
 def run_paper(out, quick: bool = False, workers=None, scheduler=None, progress=True,
-              base: Case | None = None, sweeps: dict | None = None) -> dict:
+              base: Case | None = None, sweeps: dict | None = None,
+              thickness_study: bool = True, units: str = "Pa") -> dict:
     """Run everything and write it under ``out``. Returns a dict of the numbers reported
     (also written as ``report.json``; ``report.md`` renders it, with every figure's file name
-    and caption)."""
+    and caption). ``thickness_study``: also the δh study of the shell variants on the base
+    grid over the δh values of the sweep; ``units``: of the pressure on the loads figures."""
     from . import plot, shell_model, two_body
     from .io import atomic_write_text, write_json, write_result
     from .sweep import paper_sweeps, sweep_many
@@ -244,10 +251,14 @@ def run_paper(out, quick: bool = False, workers=None, scheduler=None, progress=T
                          title=f"Fig. {fig}: {name}, displacement on the cross-section")
         plot.plot_contact(res, out / f"fig{fig}_contact",
                           title=f"Fig. {fig}: {name}, displacement along the contact curve")
+        plot.plot_loads(res, out / f"fig{fig}_loads", units=units,
+                        title=f"Fig. {fig}: {name}, interface loads along the contact curve")
         report["figures"] += [
             dict(file=f"fig{fig}_fields.png", caption=f"Fig. {fig}. " + plot.fields_caption(res)),
             dict(file=f"fig{fig}_contact.png",
-                 caption=f"Fig. {fig}. " + plot.contact_caption(res))]
+                 caption=f"Fig. {fig}. " + plot.contact_caption(res)),
+            dict(file=f"fig{fig}_loads.png",
+                 caption=f"Fig. {fig}. " + plot.loads_caption(res, units))]
         _contact_csv(res, out / f"fig{fig}_contact.csv")
         s = res.summary()
         report[f"fig{fig}"] = dict(model=model, max_abs_u2=s["max_abs_u2"], min_u3=s["min_u3"],
@@ -280,6 +291,17 @@ def run_paper(out, quick: bool = False, workers=None, scheduler=None, progress=T
                      f"{len(t['values'])} cases, grid N2 × N3 × N3_body = {g['N2']} × "
                      f"{g['N3']} × {g['N3_body']}; the numbers are in fig{fig}_{param}.csv.")))
     report["claims"] = check_claims(tables)
+    if thickness_study:
+        from . import thickness_study as ts
+
+        values = list(lists.get("delta_h") or ts.delta_h_values())
+        study = ts.run_study(base, values, grid=(base.N2, base.N3, base.N3_body),
+                             progress=progress)
+        figs = ts.plot_study(study, out)
+        report["thickness_study"] = {k: v for k, v in study.items() if k != "points"} | dict(
+            points=[{k: v for k, v in p.items() if k != "x2"} for p in study["points"]])
+        report["thickness_study_md"] = ts.render_study(study)
+        report["figures"] += [dict(file=f, caption=c) for f, c in figs.items()]
     report["failed_cases"] = [dict(param=p, value=rec.get("value"), error=rec.get("error"))
                               for p, r in results.items() for rec in r.failed()]
     report["seconds"] = time.perf_counter() - t0
@@ -349,6 +371,8 @@ def render_report(rep: dict) -> str:
             cell += f" ({c['summary']})"
         lines.append(f"| {c['figure']} | {c['claim']} | {_segments_text(c['u2'])} | "
                      f"{_segments_text(c['u3'])} | {cell} |")
+    if rep.get("thickness_study_md"):
+        lines += ["", rep["thickness_study_md"].rstrip()]
     if rep.get("figures"):
         lines += ["", "## Figures", "",
                   "`shellfriction paper --out DIR` writes every figure into DIR as PNG and as "
