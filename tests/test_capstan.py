@@ -358,6 +358,53 @@ def test_nearly_incompressible_materials_converge(law, kw):
     check_returned_fields(case, res)
 
 
+#: cases of a random sample (150 x 2 laws on 41 x 11 x 5) that the bonded Newton and Picard's
+#: fixed point did not solve: high friction, large ratios; a period-2 oscillation of Picard, a
+#: node in tension at the low-tension end
+HARD = [dict(b=2.2502, nu_F=1.7585, tau_max=35.9198, h=0.0948, E=51323.986, E_bar=1e6,
+             nu=0.2711, nu_bar=0.3299),
+        dict(b=2.0, nu_F=6.5857, tau_max=106.9549, h=0.2203, E=42192.6917, E_bar=1000.0,
+             nu=0.4694, nu_bar=0.1024),
+        dict(b=2.9578, nu_F=3.3541, tau_max=55.8652, h=0.1807, E=8171.5527, E_bar=1e6,
+             nu=0.2457, nu_bar=0.2509)]
+
+
+@pytest.mark.parametrize("kw", HARD)
+def test_hard_high_friction_cases_converge_for_both_laws(kw):
+    """Both laws converge (the returned fields solve the discrete equations) and agree to
+    O(eps): through the Newton fixed point on the bounds, from the Kikuchi-Oden solution, or
+    from the sparse formulation's solution."""
+    case = Case(N2=41, N3=11, N3_body=5, **kw)
+    ko = solve(case, "kikuchi-oden")
+    co = solve(case, "coulomb")
+    for res in (ko, co):
+        assert res.solver.status == "converged"
+        check_returned_fields(case, res)
+    assert np.max(np.abs(co.u - ko.u)) < 1e-6 * np.max(np.abs(ko.u))
+    np.testing.assert_array_equal(co.contact["state"], ko.contact["state"])
+
+
+def test_rigid_sliding_limit_is_sharp_and_grid_converged():
+    """A thick soft body on the circle (random sample) fails as rigid sliding at 0.80 of the thin
+    bound: its existence limit, by bisection on 41 x 11 and 81 x 21 nodes, is the same 27.5 (below
+    the failing 28.98 and below the thin-body bound 36.1 and the lever estimate 31.7), every
+    ratio above it fails as rigid sliding and every ratio below converges."""
+    kw = dict(b=2.0, nu_F=1.1414, h=0.1483, E=6935.4312, E_bar=1000.0, nu=0.031, nu_bar=0.3821)
+    limits = []
+    for N2, N3 in ((41, 11), (81, 21)):
+        lo, hi = 20.0, 30.0
+        for _ in range(6):
+            mid = 0.5 * (lo + hi)
+            try:
+                solve(Case(tau_max=mid, N2=N2, N3=N3, N3_body=5, **kw), "coulomb")
+                lo = mid
+            except ConvergenceError as exc:
+                assert "rigid sliding mode" in str(exc), str(exc)
+                hi = mid
+        limits.append(0.5 * (lo + hi))
+    assert abs(limits[0] - limits[1]) < 0.4 and 27.0 < limits[1] < 28.0, limits
+
+
 def test_thick_body_holds_less_than_the_thin_body_bound():
     """The paper's materials (h = 0.125 m) on the circle, nu_F = 0.5: the end tractions act
     about h/2 above the contact surface, so the body holds less than exp(nu_F pi) (measured

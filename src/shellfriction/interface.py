@@ -428,7 +428,9 @@ def _solve(I, tol, fast_iter, polish_iter, max_steps, predictor) -> InterfaceSol
             history.extend(exc.history)
             stages.extend(exc.stages)
             total += exc.iterations
-            if exc.diagnosis.get("rigid_sliding"):    # no equilibrium: conclusive for both laws
+            if exc.diagnosis.get("rigid_sliding") or exc.diagnosis.get("whole_sliding"):
+                # no equilibrium (or a converged whole-interface sliding that Newton cannot
+                # finish): the regularised law's fixed point would end the same way
                 raise _failure(str(exc), exc.z, history, stages, exc.diagnosis, total) from None
         else:
             history.extend(sc.history)

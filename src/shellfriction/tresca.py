@@ -46,9 +46,12 @@ is unbounded. A tangential spring of stiffness δ = ``spring`` · max A_kk on ev
 bounded (it is not in the final equations: the polish has none); where the bounds do hold the load
 it only shifts forces by about δ |s| (measured: 6e-5 of the friction on the capstan family at
 δ = 1e-8). If the fixed point is reached and the polish still fails, δ is divided by 100 (down to
-1e-14) and the iteration goes on. A fixed point whose rigid sliding is held by the spring (no stick
-node, the spring's share of the friction not small) is the diagnosis "the friction cannot hold the
-body along its rigid sliding mode": no static equilibrium.
+1e-14) and the iteration goes on. A fixed point without stick node is probed: with its friction
+forces t = b - A s fixed, the slips of the linear problem with δ/100 are computed; if they grow
+tenfold or more, the body is held by the spring alone and the rigid sliding mode diverges as
+δ → 0: "friction cannot hold the body along its rigid sliding mode", no static equilibrium (on a
+non-circular profile the elastic resistance to sliding holds the slips instead, and the
+iteration goes on).
 """
 
 from __future__ import annotations
@@ -213,10 +216,12 @@ class FixedPoint:
     message: str = ""
 
 
-def diagnose(P: SlipProblem, s, g) -> dict:
+def diagnose(P: SlipProblem, s, g, rigid_sliding: bool = False) -> dict:
     """What a Tresca solution says about the existence of an equilibrium: the stick nodes (|s_k|
     below 1e-6 of the largest slip), the spring's share δ Σ|s_k| / Σ g_k of the friction (small
-    where friction holds the body), whether all slips point one way (2D), and the largest slip."""
+    where friction holds the body), whether all slips point one way (2D), the largest slip, and
+    ``rigid_sliding`` as established by :func:`fixed_point` (the slips of a fixed point without
+    stick node grow like 1/δ as the spring δ is divided by 100)."""
     ns = P.slip_norms(s)
     smax = float(ns.max()) if ns.size else 0.0
     stick = int(np.sum(ns <= 1e-6 * smax)) if smax > 0 else int(ns.size)
@@ -225,7 +230,7 @@ def diagnose(P: SlipProblem, s, g) -> dict:
     one_way = bool(s.size and (np.all(s > 0) or np.all(s < 0))) if P.I.nW == P.nodes.size \
         else False
     return dict(stick_nodes=stick, spring_share=share, one_way=one_way, max_slip=smax,
-                spring=P.spring, rigid_sliding=bool(stick == 0 and share > 1e-3))
+                spring=P.spring, rigid_sliding=bool(rigid_sliding))
 
 
 def fixed_point(I, polish, *, z_start=None, g0=None, eps: float = 0.0, tol: float = 1e-10,
@@ -255,10 +260,16 @@ def fixed_point(I, polish, *, z_start=None, g0=None, eps: float = 0.0, tol: floa
         return ss, rec, Phi, J
 
     s, rec, Phi, J = evaluate(g)
-    prev_stick = last_polish = None
+    prev_stick = last_polish = probe = None
+    best = (np.inf, 0)
     for k in range(max_steps):
         scale = max(float(np.abs(g).max()), float(np.abs(g - Phi).max()), 1e-300)
         change = float(np.abs(Phi).max()) / scale
+        if change < 0.1 * best[0]:
+            best = (change, k)
+        elif (best[0] < 1e-8 and k - best[1] >= 6) or k - best[1] >= 15:
+            break                         # converged as far as the interior-point accuracy
+            #                               allows, or no tenfold progress in 15 steps
         ns = P.slip_norms(s)
         stick = tuple(np.flatnonzero(ns <= (eps if eps > 0 else 1e-6 * max(ns.max(), 1e-300))))
         zf = _full(I, P.z(s, gB), gB)
@@ -266,6 +277,22 @@ def fixed_point(I, polish, *, z_start=None, g0=None, eps: float = 0.0, tol: floa
         step = dict(step=k, ipm_iterations=rec.iterations, ipm_residual=rec.residual,
                     change=change, stick_nodes=len(stick), spring=P.spring,
                     merit=I.norm(I.residual(zf, jacobian=False)[0]))
+        if change < 1e-8 and not stick and probe is None:
+            # a fixed point without stick node: is the body held by the spring? With the
+            # friction forces t = b - A s of the Tresca solution fixed, solve for the slips with
+            # the spring divided by 100: if they grow tenfold or more, the rigid sliding mode
+            # diverges as the spring vanishes
+            probe = float(ns.max())
+            t_fr = P.b(gB) - P.A @ s
+            s_soft = np.linalg.solve(P.A0 + 0.01 * P.delta * np.eye(P.A0.shape[0]),
+                                     P.b(gB) - t_fr)
+            if float(P.slip_norms(s_soft).max()) > 10.0 * probe:
+                out.diagnosis = diagnose(P, s, g, rigid_sliding=True)
+                out.steps.append(step)
+                out.seconds = time.perf_counter() - t0
+                out.message = ("the fixed point on the friction bounds ends in rigid sliding "
+                               "(no stick node; the slips grow like 1/spring)")
+                return out
         want = stick == prev_stick or change < trigger
         if want and last_polish is not None and last_polish[0] == stick \
                 and change > 1e-3 * last_polish[1]:
@@ -286,8 +313,6 @@ def fixed_point(I, polish, *, z_start=None, g0=None, eps: float = 0.0, tol: floa
             last_polish = (stick, change)
         out.steps.append(step)
         prev_stick = stick
-        if change < 1e-8 and diagnose(P, s, g)["rigid_sliding"]:
-            break                                 # conclusive: the spring holds the body
         if change < 1e-13:
             if P.spring / 100.0 < SPRING_MIN:
                 break
@@ -318,6 +343,7 @@ def fixed_point(I, polish, *, z_start=None, g0=None, eps: float = 0.0, tol: floa
             trials.append((float(np.linalg.norm(trial[3])), "picard", trial))
         _, step["update"], (g, s, rec, Phi, J) = min(trials, key=lambda t: t[0])
     out.diagnosis = diagnose(P, s, g)
+    out.diagnosis["whole_sliding"] = bool(best[0] < 1e-8 and out.diagnosis["stick_nodes"] == 0)
     out.seconds = time.perf_counter() - t0
     out.message = (f"the fixed point on the friction bounds did not give an exact solution in "
                    f"{len(out.steps)} steps (last relative residual of the bounds "

@@ -222,9 +222,13 @@ def _solve(case, law, dim, linear_solver, condensed, options) -> Result:
     diagnosis = getattr(first, "diagnosis", None) or {}
     c = capstan(case)
     hopeless = diagnosis.get("rigid_sliding") or c["ratio"] > c["bound"]
-    if dim == 2 and law == "kikuchi-oden" and not hopeless:
+    if dim == 2 and not hopeless:
+        # the plane sparse formulation (Kikuchi-Oden, eps-continuation on every unknown); for
+        # Coulomb its solution is the start of the condensed Newton
         try:
             res = sparse.solve(case)
+            if law == "coulomb":
+                res = solve_condensed(case, law=law, linear_solver=linear_solver, start=res)
             res.extra["fallback"] = f"sparse formulation after: {first}"
             return res
         except ConvergenceError as exc:
@@ -309,9 +313,12 @@ def _failure(case, exc) -> str:
 
 
 def solve_condensed(case, *, law: str = "kikuchi-oden", linear_solver: str | None = None,
-                    tol: float = 1e-10) -> Result:
+                    tol: float = 1e-10, start: Result | None = None) -> Result:
     """Model B by semismooth Newton on the interface unknowns (static condensation of both
-    bodies, :mod:`shellfriction.interface`), any dimension, either law."""
+    bodies, :mod:`shellfriction.interface`), any dimension, either law. ``start``: a Kikuchi–Oden
+    result of the same case and grid (e.g. of the plane sparse formulation) whose interface
+    fields start Newton directly (for Coulomb with its friction forces); ConvergenceError if
+    Newton fails from there."""
     t0 = time.perf_counter()
     chart = case.chart()
     gF, gB = foundation_grid(case), body_grid(case)
@@ -333,7 +340,8 @@ def solve_condensed(case, *, law: str = "kikuchi-oden", linear_solver: str | Non
         sol = InterfaceSolution(z, 0, [0.0], [], "zero load", 0.0)
     else:
         try:
-            sol = solve_interface(I, tol=tol)
+            sol = solve_interface(I, tol=tol) if start is None else _from_result(I, face, start,
+                                                                                 tol)
         except ConvergenceError as exc:
             # a partial result from the last iterate (the last Tresca step)
             from .interface import InterfaceSolution
@@ -347,6 +355,31 @@ def solve_condensed(case, *, law: str = "kikuchi-oden", linear_solver: str | Non
             raise
     info = _info(sol, law, t0, t_asm, I, FF, FB)
     return _result(case, fnd, bdy, free_F, free_B, fB1, I, FF, FB, face, sol, info, law)
+
+
+def _from_result(I, face, res: Result, tol: float):
+    """Newton on the interface problem ``I`` from the interface fields of a Kikuchi–Oden result:
+    the foundation's top-face and the body's bottom-face displacements (curvilinear
+    components, face order), the slips their difference; for Coulomb the friction forces of
+    the regularised law (:func:`~shellfriction.interface.ko_to_coulomb`)."""
+    from dataclasses import replace
+
+    from .interface import InterfaceSolution, _failure, _newton, ko_to_coulomb
+
+    d = res.u.shape[0]
+    uf = np.concatenate([res.u[k][..., -1].ravel() for k in range(d)])[face["mask"]]
+    vf = np.concatenate([res.body["v"][k][..., 0].ravel() for k in range(d)])[face["mask"]]
+    K = replace(I, law="kikuchi-oden")
+    zk = np.concatenate([uf, (vf - uf)[I.iT]])
+    z0 = ko_to_coulomb(I, K, zk) if I.law == "coulomb" else zk
+    nr = _newton(I, z0, tol, 30)
+    stage = dict(stage="from-sparse", law=I.law, iterations=nr.iterations,
+                 converged=nr.converged, residual=nr.history[-1])
+    if not nr.converged:
+        raise _failure(f"Newton from the sparse formulation's solution: {nr.message}", nr.x,
+                       nr.history, [stage], {}, nr.iterations)
+    return InterfaceSolution(nr.x, nr.iterations, nr.history, [stage],
+                             "newton+sparse-predictor", nr.seconds)
 
 
 def _info(sol, law, t0, t_asm, I, FF, FB, status="converged") -> SolverInfo:
