@@ -86,8 +86,9 @@ def check_summary(s: dict, model="shell", N2=31, N3=9):
         assert all(isinstance(v, float) and math.isfinite(v) for v in s[k].values())
     c = s["contact"]
     loads = {"pressure", "shear"}                     # the interface loads of both models
-    assert {"x2", "u2", "u3", "state"} | loads <= set(c) <= {"x2", "u2", "u3", "state",
-                                                             "tension"} | loads
+    body = {"v2", "v3", "slip"} if model == "two-body" else set()   # Model B's body trace
+    assert {"x2", "u2", "u3", "state"} | loads | body <= set(c) <= {"x2", "u2", "u3", "state",
+                                                                    "tension"} | loads | body
     assert all(len(c[k]) == N2 for k in c)
     for k in set(c) - {"state"}:
         assert all(isinstance(v, float) and math.isfinite(v) for v in c[k])

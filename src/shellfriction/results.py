@@ -151,9 +151,15 @@ class Result:
             contact["state"] = [[names[int(v)] for v in row] for row in state]
         else:
             contact["state"] = [names[int(v)] for v in state]
-        for key in ("pressure", "shear"):
-            if key in c:
+        for key in ("pressure", "shear", "tension"):
+            if key in c and np.asarray(c[key]).dtype.kind == "f":
                 contact[key] = np.asarray(c[key], float).tolist()
+        if self.model == "two-body":                     # the body's trace and the slip
+            for key in ("v1", "v2", "v3"):
+                if key in c:
+                    contact[key] = np.asarray(c[key], float).tolist()
+            if "gap" in c:
+                contact["slip"] = np.asarray(c["gap"], float).tolist()
         return {
             "model": self.model,
             "parameters": dict(self.parameters),
