@@ -118,10 +118,11 @@ def _coulomb_violation(res_bonded, nu_F: float) -> float:
 
 
 def _coulomb_demand(res_bonded) -> float:
-    """The friction coefficient Model B's bonded solution needs: max |t·e₂|/p over the contact
-    nodes but the two ends (where p vanishes); for a thin body |d ln T/ds| / κ."""
+    """The friction coefficient Model B's bonded solution typically needs: the median of
+    |t·e₂|/p over the contact nodes but the two ends (where p vanishes); for a thin body
+    |d ln T/ds| / κ, the inverse of the shear-lag length in radii of curvature."""
     c = res_bonded.contact
-    return float(np.max(np.abs(c["shear"][1:-1]) / c["pressure"][1:-1]))
+    return float(np.median(np.abs(c["shear"][1:-1]) / c["pressure"][1:-1]))
 
 
 def study_point(case: Case, variants=tuple(VARIANTS)) -> dict:
@@ -273,7 +274,7 @@ def render_study(study: dict, figures: dict | None = None) -> str:
                   f"{_pct(ck['max_change_bonded'])} (relative): the study's grid is converged "
                   "for these numbers.", ""]
     head = "| δh | " + " | ".join(f"{v}: RE u² / u³ | {v} bonded u² / u³" for v in V) + \
-        " | B slip fraction | ν_F B bonded needs |"
+        " | B slip fraction | median ν_F B bonded needs |"
     lines += ["### Relative errors", "", head,
               "|---" * (2 * len(V) + 3) + "|"]
     for p in study["points"]:
@@ -330,6 +331,8 @@ def _answer(study: dict) -> list[str]:
     thin, thick = pts[int(np.argmin(study["values"]))], pts[int(np.argmax(study["values"]))]
     mid = pts[int(np.argmin(np.abs(np.log(np.asarray(study["values"]) / 0.125))))]
     disagree_min = min(p["variants"][v]["zones_disagree"] for p in pts for v in V)
+    slope = float(np.polyfit(np.log(study["values"]),
+                             np.log([p["two_body"]["coulomb_demand"] for p in pts]), 1)[0])
     persists = [v for v in V if vd[v]["persists"]]
     gone = [v for v in V if not vd[v]["persists"]]
     out = []
@@ -417,9 +420,11 @@ def _answer(study: dict) -> list[str]:
         + ("The two conditions select different zones at every thickness of the sweep "
            f"(exactly one model frictional on at least {_pct(disagree_min)} of the curve). "
            if disagree_min > 0.05 else "") +
-        "The friction coefficient Model B's bonded solution would need, max |t·e₂|/p, grows "
-        f"from {b_thick['coulomb_demand']:.3g} at δh = {thick['delta_h']:.4g} to "
-        f"{b_thin['coulomb_demand']:.3g} at δh = {thin['delta_h']:.4g}; as h shrinks both "
+        "The friction coefficient Model B's bonded solution needs (the median of |t·e₂|/p "
+        f"over the curve) grows from {b_thick['coulomb_demand']:.3g} at δh = "
+        f"{thick['delta_h']:.4g} to {b_thin['coulomb_demand']:.3g} at δh = "
+        f"{thin['delta_h']:.4g}, as δh^{slope:.2f} (least squares over the sweep; a shear lag "
+        "∝ √h gives -0.5); as h shrinks both "
         "laws become active over more of the curve, so the gap between them, not the shell's "
         "thickness error, "
         "dominates RE. None of the three shells removes it, and a better shell theory would "
@@ -454,6 +459,7 @@ def plot_study(study: dict, out) -> dict:
     thickest δh, Model B's slip zones shaded, Model A's limiting zones thick). Returns
     ``{png name: caption}``."""
     from .plot import STYLE, _mpl, _new_figure, _pi_ticks, _save
+    from .sweepplot import _log_ticks
 
     matplotlib, _ = _mpl()
     out = Path(out)
@@ -474,6 +480,7 @@ def plot_study(study: dict, out) -> dict:
                         ms=2.5, lw=1.0, label=f"{v}: both bonded")
             ax.set_xscale("log")
             ax.set_yscale("log")
+            _log_ticks(ax.xaxis, x)
             ax.set_xlabel(r"relative thickness $\delta h = h/L$")
             ax.set_title(f"RE(${sym}$)")
         axes[0].set_ylabel("relative error")
