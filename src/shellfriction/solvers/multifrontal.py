@@ -210,23 +210,29 @@ def _runs(idx):
 
 
 def _add(F, r, c, U, lower):
-    """F[r][:, c] += U for sorted index arrays r, c, column run by column run (F and U are
-    column-major); ``lower``: U and its target are lower triangles (r is c), so only the rows
-    from the run's first column down are added."""
+    """F[r][:, c] += U for sorted index arrays r, c (F and U column-major); ``lower``: U and its
+    target are lower triangles (r is c), so blocks above the diagonal are skipped. Blocks of
+    consecutive rows and columns are added as slices; scattered rows through the transposed
+    (row-major) views, so that every gather runs along memory."""
     if U.size == 0:
         return
     cr = _runs(c)
-    if len(cr) > 256:                            # scattered columns: one fancy-indexed add
-        F[np.ix_(r, c)] += U
+    rr = _runs(r)
+    if len(rr) * len(cr) <= 2048:
+        for s, t in cr:
+            cs = slice(c[s], c[s] + t - s)
+            for a, b in rr:
+                if lower and b <= s:               # rows a..b-1 all above column s
+                    continue
+                F[r[a]:r[a] + b - a, cs] += U[a:b, s:t]
         return
-    whole = r.size and r[-1] - r[0] + 1 == r.size
+    Ft, Ut = F.T, U.T
+    if len(cr) > 256:                              # scattered columns too
+        Ft[np.ix_(c, r)] += Ut
+        return
     for s, t in cr:
         a = s if lower else 0
-        cs = slice(c[s], c[s] + t - s)
-        if whole:
-            F[r[a]:r[-1] + 1, cs] += U[a:, s:t]
-        else:
-            F[r[a:], cs] += U[a:, s:t]
+        Ft[c[s]:c[s] + t - s, r[a:]] += Ut[s:t, a:]
 
 
 class StructuredCholesky:
