@@ -366,3 +366,17 @@ def test_condition_1_accepts_its_own_stated_bound():
     ch = FoundationChart(Ellipse(2.0, 2.0), 1.0)
     assert ch.condition_1(1.0, 0.25).ok
     assert not ch.condition_1(1.0 * (1 + 1e-9), 0.25).ok
+
+
+def test_spline_profile_snaps_end_parameters_given_to_a_few_digits():
+    """Points whose first and last x² are ∓π/2 rounded to 6 decimals (-1.570796) are taken at
+    the ends (they were refused); ends farther than SNAP = 1e-6 rad still are."""
+    from shellfriction.geometry import SNAP
+
+    t = np.round(np.linspace(-HALF_PI, HALF_PI, 40), 6)
+    prof = SplineProfile(t, 2 * np.sin(t), 3 * np.cos(t))
+    s = prof.derivatives(np.array([-HALF_PI, HALF_PI]))[0]
+    assert np.allclose(s, [[-2.0, 2.0], [0.0, 0.0]], atol=1e-5)
+    assert abs(abs(t[0]) - HALF_PI) < SNAP
+    with pytest.raises(ParameterError, match="covering"):
+        SplineProfile(t * (1 - 1e-5), 2 * np.sin(t), 3 * np.cos(t))

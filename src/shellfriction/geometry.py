@@ -22,6 +22,8 @@ from .errors import ParameterError, check_positive
 from .expr import Expr, parse
 
 HALF_PI = 0.5 * np.pi
+#: a spline profile's end parameters within SNAP (rad) of ∓π/2 are taken as the ends
+SNAP = 1e-6
 
 
 # ----------------------------------------------------------------------------------- profiles
@@ -112,8 +114,17 @@ class SplineProfile(Profile):
             raise ParameterError("profile.points", len(x2), "at least 8 points, equal lengths")
         if np.any(np.diff(x2) <= 0):
             raise ParameterError("profile.x2", "not increasing", "strictly increasing x2")
-        if x2[0] > -HALF_PI + 1e-12 or x2[-1] < HALF_PI - 1e-12:
-            raise ParameterError("profile.x2", (x2[0], x2[-1]), "points covering [-pi/2, pi/2]")
+        if x2[0] > -HALF_PI + SNAP or x2[-1] < HALF_PI - SNAP:
+            raise ParameterError("profile.x2", (float(x2[0]), float(x2[-1])),
+                                 "points covering [-pi/2, pi/2]",
+                                 f"end parameters within {SNAP:g} rad of -pi/2 and pi/2 are "
+                                 "taken as those ends")
+        # ends given to a few digits (-1.570796) are the ends themselves
+        if abs(x2[0] + HALF_PI) <= SNAP:
+            x2 = x2.copy()
+            x2[0] = -HALF_PI
+        if abs(x2[-1] - HALF_PI) <= SNAP:
+            x2[-1] = HALF_PI
         self._spl = make_interp_spline(x2, np.vstack([y, z]).T, k=5)
 
     def derivatives(self, x2):

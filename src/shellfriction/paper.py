@@ -269,6 +269,7 @@ def run_paper(out, quick: bool = False, workers=None, scheduler=None, progress=T
     from .compare import relative_error
 
     report["default_relative_error"] = relative_error(singles["shell"], singles["two-body"])
+    report["soft_tissue"] = soft_tissue(base)
 
     lists = sweeps if sweeps is not None else paper_sweeps(base)
     results = sweep_many(base, lists, task="compare", out=out / "sweeps", workers=workers,
@@ -309,6 +310,49 @@ def run_paper(out, quick: bool = False, workers=None, scheduler=None, progress=T
     atomic_write_text(out / "report.md", render_report(report))
     log.info("paper: done in %.1f s, report in %s", report["seconds"], out / "report.md")
     return report
+
+
+#: the foundation's Poisson ratios of the soft-tissue rerun of Figs. 4 and 5
+SOFT_NU = (0.45, 0.49, 0.499)
+
+
+def soft_tissue(base: Case, nus=SOFT_NU) -> list:
+    """The Figs. 4 and 5 cases at nearly incompressible foundations: for each ν̄, both models'
+    max |u²|, min u³, state intervals, the element used (``element="auto"``: Q1 up to 0.45,
+    the locking-free q1p0m above) and the relative error between the models."""
+    from . import shell_model, two_body
+    from .compare import relative_error
+
+    rows = []
+    for nu in nus:
+        case = base.replace(nu_bar=nu)
+        a, b = shell_model.solve(case), two_body.solve(case)
+        sa, sb = a.summary(), b.summary()
+        rows.append(dict(nu_bar=nu, element=case.element_of("foundation"),
+                         A=dict(max_abs_u2=sa["max_abs_u2"]["value"],
+                                min_u3=sa["min_u3"]["value"],
+                                limiting=sa["limiting_equilibrium"]),
+                         B=dict(max_abs_u2=sb["max_abs_u2"]["value"],
+                                min_u3=sb["min_u3"]["value"], slip=sb["limiting_equilibrium"]),
+                         relative_error={k: v for k, v in relative_error(a, b).items()
+                                         if k in ("u2", "u3")}))
+    return rows
+
+
+def _soft_tissue_md(rows) -> list:
+    out = ["## Figs. 4 and 5 with a nearly incompressible foundation", "",
+           "The default case with ν̄ raised (element \"auto\": the locking-free q1p0m above "
+           "ν̄ = 0.45).", "",
+           "| ν̄ | element | A: max abs(u²) (rad) | A: min u³ (m) | B: max abs(u²) (rad) | "
+           "B: min u³ (m) | RE(u²) | RE(u³) | A: limiting equilibrium | B: slip |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        out.append(f"| {r['nu_bar']:g} | {r['element']} | {r['A']['max_abs_u2']:.4e} | "
+                   f"{r['A']['min_u3']:.4e} | {r['B']['max_abs_u2']:.4e} | "
+                   f"{r['B']['min_u3']:.4e} | {r['relative_error']['u2']:.4f} | "
+                   f"{r['relative_error']['u3']:.4f} | {_fmt_int(r['A']['limiting'])} | "
+                   f"{_fmt_int(r['B']['slip'])} |")
+    return out
 
 
 def _fmt_int(iv):
@@ -371,6 +415,8 @@ def render_report(rep: dict) -> str:
             cell += f" ({c['summary']})"
         lines.append(f"| {c['figure']} | {c['claim']} | {_segments_text(c['u2'])} | "
                      f"{_segments_text(c['u3'])} | {cell} |")
+    if rep.get("soft_tissue"):
+        lines += [""] + _soft_tissue_md(rep["soft_tissue"])
     if rep.get("thickness_study_md"):
         lines += ["", rep["thickness_study_md"].rstrip()]
     if rep.get("figures"):

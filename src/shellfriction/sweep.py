@@ -478,7 +478,9 @@ def paper_sweeps(case: Case | None = None) -> dict[str, list]:
       two exact);
     * ``delta_E`` = E / E_bar: 2^(k/2), k = 0..12, from 1 to 64 (13 values);
     * ``delta_nu`` = nu / nu_bar: 11 values from 0.4 to 1.9 (nu = 0.1 ... 0.475 for
-      nu_bar = 0.25; the top end is lowered to keep nu <= 0.95 * 0.5 for a larger nu_bar);
+      nu_bar = 0.25; the top end is lowered to keep nu <= 0.95 * 0.5 for a larger nu_bar),
+      and three more towards the incompressible body, nu = 0.49, 0.4975, 0.499 (1.96, 1.99,
+      1.996 for nu_bar = 0.25; the body then uses the locking-free element, ``element="auto"``);
     * ``delta_b`` = b / a: 9 values across :func:`~shellfriction.geometry.valid_b_range`
       (sqrt(aL) < b < a^2 / L) with a margin of 6 % at the bottom and 5 % at the top (0.75 ... 1.9
       for a = 2, L = 1), plus 1 (the base circle).
@@ -493,8 +495,11 @@ def paper_sweeps(case: Case | None = None) -> dict[str, list]:
         "delta_E": [2.0 ** (k / 2) for k in range(13)],
     }
     nu_hi = 1.9 if case.nu_bar <= 0 else min(1.9, 0.95 * 0.5 / case.nu_bar)
-    sweeps["delta_nu"] = _valid(case, "delta_nu",
-                                [round(float(v), 6) for v in np.linspace(0.4, nu_hi, 11)])
+    dnu = [round(float(v), 6) for v in np.linspace(0.4, nu_hi, 11)]
+    if case.nu_bar > 0:                 # towards the incompressible body: nu = 0.49 ... 0.499
+        dnu += [round(v / (2 * case.nu_bar), 6) for v in (0.98, 0.995, 0.998)
+                if v / (2 * case.nu_bar) > nu_hi]
+    sweeps["delta_nu"] = _valid(case, "delta_nu", dnu)
     lo, hi = valid_b_range(case.a, case.L)
     r_lo = math.ceil(round(lo / case.a * 1.06 * 100, 9)) / 100
     r_hi = math.floor(round(hi / case.a * 0.95 * 100, 9)) / 100
