@@ -76,8 +76,10 @@ def margin(X) -> np.ndarray:
 
 
 def jdet(X) -> np.ndarray:
-    """The Jordan determinant x_0^2 - ||x_bar||^2."""
-    return X[:, 0] ** 2 - np.sum(X[:, 1:] ** 2, axis=1)
+    """The Jordan determinant x_0^2 - ||x_bar||^2, as (x_0 - ||x_bar||)(x_0 + ||x_bar||): no
+    cancellation near the cone's boundary."""
+    nb = bar_norm(X)
+    return (X[:, 0] - nb) * (X[:, 0] + nb)
 
 
 # ------------------------------------------------------------------------------ projection

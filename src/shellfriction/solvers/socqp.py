@@ -33,6 +33,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 
+from . import soc
+
 
 @dataclass
 class SocqpResult:
@@ -50,71 +52,20 @@ class SocqpResult:
 
 
 # ----------------------------------------------------------------------------- cone algebra
-def _bar(Y):
-    return np.sqrt(np.sum(Y[:, 1:] ** 2, axis=1))
-
-
-def _det(Y):
-    nb = _bar(Y)
-    return (Y[:, 0] - nb) * (Y[:, 0] + nb)
-
-
-def _jprod(X, Y):
-    out = np.empty_like(X)
-    out[:, 0] = np.sum(X * Y, axis=1)
-    out[:, 1:] = X[:, :1] * Y[:, 1:] + Y[:, :1] * X[:, 1:]
-    return out
-
-
-def _jsolve(L, Rh):
-    """x with l o x = r (l strictly inside)."""
-    x = np.empty_like(Rh)
-    x[:, 0] = (L[:, 0] * Rh[:, 0] - np.sum(L[:, 1:] * Rh[:, 1:], axis=1)) / _det(L)
-    x[:, 1:] = (Rh[:, 1:] - x[:, :1] * L[:, 1:]) / L[:, :1]
-    return x
-
-
-def _nt(S, Z):
-    """Nesterov-Todd scaling (W, W^-1) of s, z strictly inside (CVXOPT's formulas)."""
-    d = S.shape[1]
-    sJs, zJz = _det(S), _det(Z)
-    beta = (sJs / zJz) ** 0.25
-    sb = S / np.sqrt(sJs)[:, None]
-    zb = Z / np.sqrt(zJz)[:, None]
-    gam = np.sqrt(0.5 * (1.0 + np.sum(sb * zb, axis=1)))
-    Jz = zb.copy()
-    Jz[:, 1:] *= -1.0
-    wb = (sb + Jz) / (2.0 * gam)[:, None]
-    v = wb.copy()
-    v[:, 0] += 1.0
-    v /= np.sqrt(2.0 * (wb[:, 0] + 1.0))[:, None]
-    Jd = np.diag(np.r_[1.0, -np.ones(d - 1)])
-    W = beta[:, None, None] * (2.0 * np.einsum("ki,kj->kij", v, v) - Jd)
-    Jv = v.copy()
-    Jv[:, 1:] *= -1.0
-    Wi = (1.0 / beta)[:, None, None] * (2.0 * np.einsum("ki,kj->kij", Jv, Jv) - Jd)
-    return W, Wi
+# the package's cone algebra (solvers.soc): Jordan product and solve, determinant without
+# cancellation, Nesterov-Todd scaling
+_bar, _det, _jprod, _jsolve, _nt = soc.bar_norm, soc.jdet, soc.jprod, soc.jsolve, soc.nt_scaling
 
 
 def _max_step(Y, dY) -> float:
-    """The largest a >= 0 with y + a dy in the cone (y strictly inside), over all cones."""
-    a = dY[:, 0] ** 2 - np.sum(dY[:, 1:] ** 2, axis=1)
-    b = Y[:, 0] * dY[:, 0] - np.sum(Y[:, 1:] * dY[:, 1:], axis=1)
-    c = _det(Y)
-    out = np.full(Y.shape[0], np.inf)
-    disc = b * b - a * c
-    real = disc >= 0.0
-    sq = np.sqrt(np.where(real, disc, 0.0))
-    t = -(b + np.where(b >= 0.0, 1.0, -1.0) * sq)
+    """The largest a >= 0 with y + a dy in the cone (y strictly inside), over all cones
+    (:func:`solvers.soc.max_step`, bounded also by the axis component x_0 + a dx_0 >= 0)."""
+    if not Y.size:
+        return np.inf
     with np.errstate(divide="ignore", invalid="ignore"):
-        r1 = np.where(a != 0.0, t / a, np.inf)
-        r2 = np.where(t != 0.0, c / t, np.inf)
         r0 = np.where(dY[:, 0] < 0.0, -Y[:, 0] / np.where(dY[:, 0] < 0.0, dY[:, 0], -1.0),
                       np.inf)
-    for r in (r1, r2):
-        ok = real & (r > 0.0)
-        out[ok] = np.minimum(out[ok], r[ok])
-    return float(np.minimum(out, r0).min()) if out.size else np.inf
+    return float(np.minimum(soc.max_step(Y, dY), r0).min())
 
 
 class _Cones:
