@@ -192,27 +192,25 @@ class Case:
     def check_body_element(self):
         """Model B's overlying body: its element's grid and trust (raised by Model B; Model A
         has no elastic body above the foundation)."""
-        el = self.element_of("body")
-        counts = {"N2": self.N2, "N3_body": self.N3_body} | ({"N1": self.N1}
-                                                             if self.dim == 3 else {})
-        check_grid(el, counts)
-        t = trust(self.nu, el, "nu", n_thickness=self.N3_body, n_key="N3_body")
-        if t.level == "refuse":
-            raise ParameterError("nu", self.nu, "a Poisson ratio the element can be trusted "
-                                 "with", t.message)
-        if t.level == "warn":
-            warnings.warn(t.message, LockingWarning, stacklevel=3)
+        self._check_body("body", "nu", "N3_body")
 
     def _check_element(self):
-        el = self.element_of("foundation")
-        counts = {"N2": self.N2, "N3": self.N3} | ({"N1": self.N1} if self.dim == 3 else {})
+        self._check_body("foundation", "nu_bar", "N3")
+
+    def _check_body(self, body: str, nu_key: str, n_key: str):
+        """Refuse node counts the body's element cannot use, and a Poisson ratio it cannot be
+        trusted with (:func:`shellfriction.locking.trust`); warn where it is doubtful."""
+        el = self.element_of(body)
+        counts = {"N2": self.N2, n_key: getattr(self, n_key)} | ({"N1": self.N1}
+                                                                 if self.dim == 3 else {})
         check_grid(el, counts)
-        t = trust(self.nu_bar, el, "nu_bar", n_thickness=self.N3, n_key="N3")
+        nu = getattr(self, nu_key)
+        t = trust(nu, el, nu_key, n_thickness=getattr(self, n_key), n_key=n_key)
         if t.level == "refuse":
-            raise ParameterError("nu_bar", self.nu_bar, "a Poisson ratio the element can be "
-                                 "trusted with", t.message)
+            raise ParameterError(nu_key, nu, "a Poisson ratio the element can be trusted with",
+                                 t.message)
         if t.level == "warn":
-            warnings.warn(t.message, LockingWarning, stacklevel=3)
+            warnings.warn(t.message, LockingWarning, stacklevel=4)
 
     def _check_ratios(self):
         lo, hi = MODULUS_RATIO
