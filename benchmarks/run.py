@@ -240,8 +240,11 @@ def measure_3d(size: str, repeat: int, with_superlu: bool, single_above: float,
 
     N1, N2, N3 = dims_of(size)
     _warm_up(3)
+    from shellfriction.resources import estimate_memory
+
     case = Case(dim=3, N1=N1, N2=N2, N3=N3)
-    out = dict(size=size, nodes=N1 * N2 * N3, rss_start_MB=rss_mb(), load_start=load())
+    out = dict(size=size, nodes=N1 * N2 * N3, rss_start_MB=rss_mb(), load_start=load(),
+               estimate_MB=estimate_memory(case, "shell").bytes / 2**20)
     A, LU, K = [], [], None
     for r in range(repeat):
         if r == 0 or A[0]["wall"] <= single_above:
@@ -298,15 +301,23 @@ def part_3d(ns) -> list:
           "(bottom clamped), factorisation only; 'proj' = projected from the fit of the "
           "measured sizes, not run.")
     print("RSS A = peak RSS of the process after Model A's first run (imports and warm-up "
-          "included; the start of the process is given as RSS0).")
+          "included; the start of the process is given as RSS0); est. = the package's own "
+          "estimate of the peak (resources.estimate_memory), which check_memory compares "
+          "with the memory available.")
     hdr = (f"| {'N1xN2xN3':>10} | {'dofs A':>7} | {'runs':>4} | {'A s':>7} | {'assembly':>8} | "
            f"{'fact+Schur':>10} | {'cone':>7} | {'rest':>6} | {'SuperLU s':>10} | "
-           f"{'A/SuperLU':>9} | {'LU fill':>8} | {'RSS0':>5} | {'RSS A MB':>8} | {'load':>13} |")
+           f"{'A/SuperLU':>9} | {'LU fill':>8} | {'RSS0':>5} | {'RSS A MB':>8} | {'est. MB':>7} | "
+           f"{'load':>13} |")
     print(hdr)
     print("|" + "|".join("-" * (len(c)) for c in hdr.split("|")[1:-1]) + "|")
     rows = []
+    seeds = [dict(size=a, nodes=math.prod(dims_of(a)), superlu=float(b), superlu_runs=0)
+             for a, b in (kv.split(":") for kv in ns.superlu_seed.split(",") if kv)]
+    if seeds:
+        print("SuperLU fit seeded with earlier measurements (size: seconds): "
+              + ", ".join(f"{r['size']}: {r['superlu']:g}" for r in seeds))
     for size in sizes:
-        meas = [r for r in rows if r.get("superlu") and r.get("superlu_runs")]
+        meas = seeds + [r for r in rows if r.get("superlu") and r.get("superlu_runs")]
         p, c = fit_power([r["nodes"] for r in meas], [r["superlu"] for r in meas])
         nodes = math.prod(dims_of(size))
         projected = c * nodes ** p if len(meas) >= 3 else None
@@ -330,10 +341,12 @@ def part_3d(ns) -> list:
               f"{r['A_cone']:>7.3g} | {r['A_rest']:>6.3g} | {lu:>10} | "
               f"{_f(ratio, '{:.2f}') + ('' if run_lu else ' p'):>9} | "
               f"{_f(r.get('superlu_fill'), '{:.2e}'):>8} | {r['rss_start_MB']:>5.0f} | "
-              f"{r['rss_A_MB']:>8.0f} | {r['load_start']:>13} |", flush=True)
+              f"{r['rss_A_MB']:>8.0f} | {r['estimate_MB']:>7.0f} | {r['load_start']:>13} |",
+              flush=True)
     _write("model_a_3d", rows)
     ok = [r for r in rows if r.get("A_wall")]
-    lu = [r for r in rows if r.get("superlu")]
+    lu = sorted(seeds + [r for r in rows if r.get("superlu") and r.get("superlu_runs")],
+                key=lambda r: r["nodes"])
     xs = [r["nodes"] for r in ok]
     print("\nGrowth with N1 N2 N3, least-squares exponent p of t = c (N1 N2 N3)^p:")
     big = [r for r in ok if r["nodes"] >= 13 * 49 * 13]
@@ -346,10 +359,11 @@ def part_3d(ns) -> list:
         print(f"  {label:<26} p = {p:.2f} over {len(ok)} sizes ({ok[0]['size']} .. "
               f"{ok[-1]['size']}); p = {p2:.2f} over the {len(big)} sizes >= 13x49x13")
     p, c = fit_power([r["nodes"] for r in lu], [r["superlu"] for r in lu])
-    pf, _ = fit_power([r["nodes"] for r in lu], [r["superlu_fill"] for r in lu])
+    pf, _ = fit_power([r["nodes"] for r in lu], [r.get("superlu_fill") for r in lu])
     if lu:
         print(f"  {'SuperLU factorisation':<26} p = {p:.2f} over {len(lu)} measured sizes "
-              f"({lu[0]['size']} .. {lu[-1]['size']}); its fill nnz(L+U) p = {pf:.2f}")
+              f"({lu[0]['size']} .. {lu[-1]['size']}{', seeded' if seeds else ''}); "
+              f"its fill nnz(L+U) p = {pf:.2f}")
     for r in rows:
         if r.get("profile_A"):
             _print_profile(f"Model A {r['size']}", r["profile_A"])
@@ -640,6 +654,8 @@ def main(argv=None):
     ap.add_argument("--sizes2d", default="125,250,500")
     ap.add_argument("--superlu-limit", type=float, default=200.0,
                     help="run SuperLU only where the fit projects at most this many seconds")
+    ap.add_argument("--superlu-seed", default="",
+                    help="earlier SuperLU measurements for the fit, e.g. 9x33x9:0.4,13x49x13:7.4")
     ap.add_argument("--single-above", type=float, default=150.0,
                     help="run once (not --repeat times) where one run takes longer")
     ap.add_argument("--timeout", type=float, default=4 * 3600.0, help="per subprocess, s")

@@ -333,7 +333,8 @@ def test_paper_sweeps():
     assert ps["delta_tau"][0] == 1 and ps["delta_tau"][-1] == 4
     assert {1 / 32, 1 / 16, 1 / 8, 1 / 4} <= set(ps["delta_h"])
     assert {1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0} <= set(ps["delta_E"])
-    assert ps["delta_nu"][0] == 0.4 and ps["delta_nu"][-1] == 1.9
+    assert ps["delta_nu"][0] == 0.4 and 1.9 in ps["delta_nu"]        # the paper's range
+    assert ps["delta_nu"][-3:] == [1.96, 1.99, 1.996]                   # nu -> 1/2
     assert max(ps["delta_nu"]) * case.nu_bar < 0.5
     lo, hi = valid_b_range(case.a, case.L)
     assert lo / case.a < ps["delta_b"][0] == 0.75 and ps["delta_b"][-1] == 1.9 < hi / case.a
