@@ -550,3 +550,16 @@ def test_random_valid_cases_converge_or_fail_cleanly(nu_F, ratio, h, E, nu, b):
     np.testing.assert_allclose(res.contact["v3"], res.contact["u3"], atol=1e-12)
     assert res.solver.residual_history[-1] < 1e-10
     check_returned_fields(c, res)
+
+
+def test_q2p1_interface_pressure_is_smooth():
+    """The pressure lambda / area on the contact uses the element's own consistent face weights
+    (Simpson's for q2p1): with the trapezoid weights a q2p1 pressure alternated by a factor 2
+    between vertex and mid-side nodes."""
+    from shellfriction import Case, solve
+
+    for element in ("q1", "q2p1"):
+        r = solve(Case(N2=41, N3=11, N3_body=5, element=element), model="two-body")
+        p = np.asarray(r.contact["pressure"])
+        wiggle = np.abs(p[1:-1] - (p[:-2] + p[2:]) / 2)[5:-5].max() / np.abs(p).max()
+        assert wiggle < 0.01, (element, wiggle)

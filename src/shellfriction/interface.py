@@ -302,8 +302,7 @@ def build(fnd: ElasticBody, free_F, body: ElasticBody, free_B, fB0, fB1, *, nu_F
         Fc = comp_T[sel]
         Rk = np.linalg.cholesky(a[np.ix_(Fc, Fc, [k])][:, :, 0]).T
         R[np.ix_(sel, sel)] = Rk
-    area = S.sqrt_a * gF.face("top").grid.weights().ravel() if m == 2 else \
-        S.sqrt_a * gF.weights_along(0)
+    area = S.sqrt_a * fnd.face_weights("top")       # Simpson's for q2p1, trapezoid otherwise
     diag = np.diag(SB)[iT]
     rho = rho_factor * float(np.mean(diag / np.diag(R) ** 2)) if iT.size else 1.0
     f_scale = max(float(np.linalg.norm(gB1)), float(np.linalg.norm(gB0)), 1e-300)
