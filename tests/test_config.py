@@ -472,3 +472,17 @@ def test_formula_profiles_use_exact_derivatives():
     for k in ("a", "b", "Gamma", "nabla_b", "kappa"):
         np.testing.assert_allclose(getattr(got, k), getattr(want, k), rtol=0, atol=1e-13,
                                    err_msg=k)
+
+
+@pytest.mark.parametrize("changes, key", [
+    (dict(profile_y="2*cos(x)"), "profile_y"),
+    (dict(profile="circle", profile_z="sin(x)"), "profile_z"),
+    (dict(profile="formula", profile_y="2*cos(x)", profile_z="sin(x)",
+          profile_points=((0.0, 1.0, 0.0),) * 8), "profile_points"),
+    (dict(dim=3, N1=5, surface="limb", surface_z="x1"), "surface_z"),
+])
+def test_a_key_its_kind_does_not_read_is_refused(changes, key):
+    """A formula or point list given for a profile or surface kind that does not read it was
+    silently ignored (the user solved the ellipse believing it was their formula)."""
+    with pytest.raises(ParameterError, match=f"'{key}'.*read only for"):
+        Case(**changes)

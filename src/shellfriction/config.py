@@ -235,7 +235,19 @@ class Case:
                 if f.name in KEYS_3D and getattr(self, f.name) != f.default:
                     raise ParameterError(f.name, getattr(self, f.name), f"{f.default!r} when dim = 2",
                                          "it applies to dim = 3 only: set dim = 3")
-        elif self.surface == "limb" and self.profile not in ("ellipse", "circle"):
+        for key, kind, used in (("profile_y", "profile", "formula"),
+                                ("profile_z", "profile", "formula"),
+                                ("profile_points", "profile", "points"),
+                                ("surface_x", "surface", "formula"),
+                                ("surface_y", "surface", "formula"),
+                                ("surface_z", "surface", "formula")):
+            value = getattr(self, key)
+            if (value.strip() if isinstance(value, str) else len(value)) \
+                    and getattr(self, kind) != used:
+                raise ParameterError(key, value, f"empty when {kind} = {getattr(self, kind)!r}",
+                                     f"it is read only for {kind} = {used!r}: set {kind} = "
+                                     f"{used} or leave {key} out")
+        if self.dim == 3 and self.surface == "limb" and self.profile not in ("ellipse", "circle"):
             raise ParameterError("profile", self.profile, "ellipse or circle for surface 'limb' "
                                  "(its cross-sections are ellipses of semi-axes a, b)")
 
