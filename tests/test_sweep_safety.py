@@ -95,7 +95,16 @@ def start_script(tmp_path, body: str, name="run_sweep.py") -> subprocess.Popen:
     script = tmp_path / name
     script.write_text(textwrap.dedent(body))
     return subprocess.Popen([sys.executable, str(script)], cwd=tmp_path, env=env(),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_signals)
+
+
+def _default_signals():
+    """The script starts with the default handlers of the signals under test, also when the
+    test suite itself runs under ``nohup`` or as a background job (SIGHUP or SIGINT ignored,
+    which the child would inherit: the sweep rightly keeps an ignored signal ignored)."""
+    for s in (signal.SIGHUP, signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, signal.SIG_DFL)
 
 
 SLEEPY_SWEEP = """
