@@ -168,6 +168,28 @@ def test_socqp_closed_form_tresca_problems():
         o += d
 
 
+def test_socqp_axis_elimination_takes_the_same_steps():
+    """With zero rows of P on the cones' axes (the Tresca problem) the interior-point method
+    factorises the matrix with those components eliminated: the iterates are the same as with
+    the full matrix, here for a dense coupling of mixed cones and free variables."""
+    rng = np.random.default_rng(3)
+    dims = [2, 3, 2, 3, 2]
+    m, n = sum(dims), sum(dims) + 3
+    tails = np.setdiff1d(np.arange(n), np.cumsum([0] + dims[:-1]))
+    B = rng.standard_normal((tails.size, tails.size))
+    P = np.zeros((n, n))
+    P[np.ix_(tails, tails)] = B @ B.T + 0.1 * np.eye(tails.size)
+    q = rng.standard_normal(n)
+    q[np.cumsum([0] + dims[:-1])] = -rng.uniform(0.2, 1.0, len(dims))     # the bounds g
+    full = solve_socqp(P, q, dims, tol=1e-11, eliminate=False)
+    red = solve_socqp(P, q, dims, tol=1e-11)
+    assert full.converged and red.converged and full.iterations == red.iterations
+    np.testing.assert_allclose(red.x, full.x, rtol=0, atol=1e-9 * np.abs(full.x).max())
+    big = np.asarray(full.history) > 1e-7              # above the rounding floor
+    np.testing.assert_allclose(np.asarray(red.history)[big], np.asarray(full.history)[big],
+                               rtol=1e-5)
+
+
 def test_socqp_unbounded_problem_is_not_reported_converged():
     """min -b s + g |s| with |b| > g (no quadratic term: the rigid rotation of a circle with too
     little friction) is unbounded: not converged, and the iterates grow."""

@@ -55,10 +55,14 @@ ratio).
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field, replace
+
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
 
 from .elasticity import ElasticBody
 from .errors import ConvergenceError
@@ -135,40 +139,66 @@ class Interface:
         full[self.node_N] = lam_N
         return full[self.node_T]
 
+    # ------------------------------------------------------------------ per-node blocks
+    @cached_property
+    def _pairs(self) -> tuple:
+        """(rows, cols) of the w entries that share a node: the pattern of every per-node
+        (block-diagonal) nW × nW matrix, the diagonal included."""
+        same = self.node_T[:, None] == self.node_T[None, :]
+        return np.nonzero(same)
+
+    def _blocks(self, values) -> sp.csr_matrix:
+        """The block-diagonal nW × nW matrix with ``values`` on :attr:`_pairs`."""
+        rows, cols = self._pairs
+        return sp.csr_matrix((values, (rows, cols)), shape=(self.nW, self.nW))
+
+    @cached_property
+    def Rs(self) -> sp.csr_matrix:
+        """R as a sparse block-diagonal matrix (products with it cost O(nW) per column)."""
+        rows, cols = self._pairs
+        return self._blocks(self.R[rows, cols])
+
+    def _projector(self, scale, mask, vhat) -> sp.csr_matrix:
+        """scale_i (I - [mask_i] v̂ v̂ᵀ) per node, block-diagonal."""
+        rows, cols = self._pairs
+        eye = (rows == cols).astype(float)
+        return self._blocks(scale[rows] * (eye - np.where(mask[rows], vhat[rows] * vhat[cols],
+                                                          0.0)))
+
     # ------------------------------------------------------------------ the law
-    def ko(self, s, lamT):
-        """Kikuchi–Oden: t = -ν_F λ⁺ g_ε(s); returns t, ∂t/∂s (nW × nW), ∂t/∂λ (nW,), slide."""
+    def ko(self, s, lamT, jacobian=True):
+        """Kikuchi–Oden: t = -ν_F λ⁺ g_ε(s); returns t, ∂t/∂s (nW × nW, sparse block-diagonal;
+        None without ``jacobian``), ∂t/∂λ (nW,), slide."""
         ns = self.node_norm(s)
         slide = ns >= self.eps
         lp = np.maximum(lamT, 0.0)
         den = np.where(slide, ns, self.eps)
         g = s / den
         t = -self.nu_F * lp * g
-        # ∂g/∂s: I/ε (stick) or (I - ŝŝᵀ)/|s| (slide), block-diagonal per node
-        same = self.node_T[:, None] == self.node_T[None, :]
-        shat = np.where(slide, s / np.where(ns > 0, ns, 1.0), 0.0)
-        Dg = (np.eye(self.nW) - np.where(slide[:, None], shat[:, None] * shat[None, :], 0.0)
-              * same) / den[:, None]
-        dt_ds = -self.nu_F * lp[:, None] * Dg
         dt_dl = -self.nu_F * (lamT > 0) * g
+        if not jacobian:
+            return t, None, dt_dl, slide
+        # ∂g/∂s: I/ε (stick) or (I - ŝŝᵀ)/|s| (slide), block-diagonal per node
+        shat = np.where(slide, s / np.where(ns > 0, ns, 1.0), 0.0)
+        dt_ds = self._projector(-self.nu_F * lp / den, slide, shat)
         return t, dt_ds, dt_dl, slide
 
-    def disk(self, y, r):
-        """Π_{D(r)}(y) per node and its derivatives ∂/∂y (nW × nW), ∂/∂r (nW,), outside mask."""
+    def disk(self, y, r, jacobian=True):
+        """Π_{D(r)}(y) per node and its derivatives ∂/∂y (nW × nW, sparse block-diagonal; None
+        without ``jacobian``), ∂/∂r (nW,), outside mask."""
         ny = self.node_norm(y)
         out = ny > r
         safe = np.where(ny > 0, ny, 1.0)
         yhat = y / safe
         P = np.where(out, r * yhat, y)
-        same = self.node_T[:, None] == self.node_T[None, :]
-        fac = np.where(out, r / safe, 1.0)
-        D = fac[:, None] * (np.eye(self.nW) - np.where(out[:, None], yhat[:, None] * yhat[None, :],
-                                                       0.0) * same)
         dr = np.where(out, yhat, 0.0)
+        D = self._projector(np.where(out, r / safe, 1.0), out, yhat) if jacobian else None
         return P, D, dr, out
 
     # ------------------------------------------------------------------ residual
-    def residual(self, z, jacobian=True):
+    def residual(self, z, jacobian=True, out=None):
+        """The interface residual R(z) and, with ``jacobian``, its generalised Jacobian (dense
+        n × n; written into ``out`` when given, a work array the caller reuses)."""
         u, w, t = self.split(z)
         v = self.body_face(u, w)
         rF = self.SF @ u
@@ -179,11 +209,11 @@ class Interface:
         if self.law == "coulomb":
             r = self.nu_F * np.maximum(lamT, 0.0)
             y = t - self.rho * s
-            P, D, dr, _ = self.disk(y, r)
+            P, D, dr, _ = self.disk(y, r, jacobian)
             C = t - P
             tq = t
         else:
-            tq, dt_ds, dt_dl, _ = self.ko(s, lamT)
+            tq, dt_ds, dt_dl, _ = self.ko(s, lamT, jacobian)
         q = self.R.T @ tq
         RuT = rF[self.iT] + q
         RuN = rF[self.iN] + lam
@@ -194,31 +224,83 @@ class Interface:
         if not jacobian:
             return R, None
         nU, nW = self.nU, self.nW
-        # derivatives of r_B and λ with respect to (u, w)
-        dRB = np.hstack([self.SB, self.SB[:, self.iT]])              # ∂r_B/∂(u, w)
-        dlam = dRB[self.iN]                                          # ∂λ/∂(u, w)
-        # map λ (normal DOFs) -> λ of the w entries
+        if out is None:
+            J = self._J0.copy()
+        else:
+            J = out
+            np.copyto(J, self._J0)
+        if self.law == "coulomb":
+            # C = t - Π(t - ρ R w, ν_F λ⁺): ∂C/∂t = I - D, ∂C/∂w = ρ D R, ∂C/∂λ = -dr ν_F H
+            c = nU + nW
+            self._add(J, c, c, -D)
+            self._add(J, c, nU, self.rho * (D @ self.Rs))
+            self._add_lambda_rows(J, c + np.arange(nW), -dr * self.nu_F * (lamT > 0))
+        else:
+            # via λ: dq = Rᵀ diag(∂t/∂λ) ∂λ_T/∂(u, w); every w entry of a node has that node's
+            # λ row, so row i of dq is coef_i times the λ row of its node
+            coef = self.Rs.T @ (dt_dl * self._has_lambda)
+            self._add_lambda_rows(J, self.iT, coef)
+            self._add_lambda_rows(J, nU + np.arange(nW), -coef)
+            M = self.Rs.T @ dt_ds @ self.Rs                           # via s = R w
+            self._add(J, self.iT, nU, M)
+            self._add(J, nU, nU, -M)
+        return R, J
+
+    # ------------------------------------------------------------------ Jacobian pieces
+    @cached_property
+    def _dlam(self) -> np.ndarray:
+        """∂λ/∂(u, w) (normal DOFs × (nU + nW)): λ = (S_B v - g_B)_N is linear in (u, w)."""
+        SBN = self.SB[self.iN]
+        return np.hstack([SBN, SBN[:, self.iT]])
+
+    @cached_property
+    def _lambda_row(self) -> np.ndarray:
+        """The row of ∂λ/∂(u, w) (the normal DOF) of each w entry's node; 0 where the node has
+        no normal DOF (then :attr:`_has_lambda` is 0)."""
         pos = np.full(self.n_nodes, -1)
         pos[self.node_N] = np.arange(self.node_N.size)
-        Lmap = pos[self.node_T]                                      # row of dlam for each w
-        dlamT = dlam[Lmap] * (Lmap >= 0)[:, None]
+        return np.maximum(pos[self.node_T], 0)
+
+    @cached_property
+    def _has_lambda(self) -> np.ndarray:
+        pos = np.full(self.n_nodes, -1)
+        pos[self.node_N] = np.arange(self.node_N.size)
+        return (pos[self.node_T] >= 0).astype(float)
+
+    def _add_lambda_rows(self, J, rows, coef, chunk: int = 256):
+        """J[rows[i], :nU + nW] += coef_i ∂λ/∂(u, w) of w entry i's node, a few rows at a time
+        (no temporary of the Jacobian's size: fresh large arrays are slow to touch)."""
+        nz = self.nU + self.nW
+        coef = coef * self._has_lambda
+        for k in range(0, rows.size, chunk):
+            sl = slice(k, k + chunk)
+            J[rows[sl], :nz] += coef[sl, None] * self._dlam[self._lambda_row[sl]]
+
+    @cached_property
+    def _J0(self) -> np.ndarray:
+        """The part of the Jacobian that does not depend on z: the Schur complements, ∂λ, and
+        for Coulomb the friction forces' entries Rᵀ and the identity of ∂C/∂t."""
+        nU, nW = self.nU, self.nW
         J = np.zeros((self.n, self.n))
         J[:nU, :nU] = self.SF
-        J[self.iN, :nU + nW] += dlam
-        J[nU:nU + nW, :nU + nW] = dRB[self.iT]
+        J[self.iN, :nU + nW] += self._dlam
+        J[nU:nU + nW, :nU] = self.SB[self.iT]
+        J[nU:nU + nW, nU:nU + nW] = self.SB[np.ix_(self.iT, self.iT)]
         if self.law == "coulomb":
-            J[self.iT, nU + nW:] += self.R.T
-            J[nU:nU + nW, nU + nW:] -= self.R.T
-            # C = t - Π(t - ρ R w, ν_F λ⁺): ∂C/∂t = I - D, ∂C/∂w = ρ D R, ∂C/∂λ = -dr ν_F H
-            J[nU + nW:, nU + nW:] = np.eye(nW) - D
-            J[nU + nW:, nU:nU + nW] += self.rho * D @ self.R
-            J[nU + nW:, :nU + nW] -= (dr * self.nu_F * (lamT > 0))[:, None] * dlamT
-        else:
-            dq = self.R.T @ (dt_dl[:, None] * dlamT)                  # via λ
-            dq[:, nU:] += self.R.T @ dt_ds @ self.R                  # via s = R w
-            J[self.iT, :nU + nW] += dq
-            J[nU:nU + nW, :nU + nW] -= dq
-        return R, J
+            c = nU + nW
+            J[self.iT, c:] += self.R.T
+            J[nU:nU + nW, c:] -= self.R.T
+            J[c + np.arange(nW), c + np.arange(nW)] = 1.0
+        return J
+
+    @staticmethod
+    def _add(J, rows, col0, M):
+        """J[rows[i], col0 + j] += M_ij for the entries of the sparse nW × nW matrix M (rows:
+        an index array, or the first row of a contiguous block)."""
+        M = sp.coo_matrix(M)
+        M.sum_duplicates()
+        r = rows[M.row] if isinstance(rows, np.ndarray) else rows + M.row
+        J[r, col0 + M.col] += M.data
 
     def norm(self, R) -> float:
         return float(np.linalg.norm(R) / self.f_scale)
@@ -347,15 +429,30 @@ def ko_to_coulomb(C: Interface, K: Interface, zk) -> np.ndarray:
     and the friction forces of the regularised law, t = -ν_F λ⁺ g_ε(s)."""
     u, w, _ = K.split(zk)
     v = K.body_face(u, w)
-    t = K.ko(K.R @ w, K.lam_T((K.SB @ v - K.gB)[K.iN]))[0]
+    t = K.ko(K.R @ w, K.lam_T((K.SB @ v - K.gB)[K.iN]), jacobian=False)[0]
     return np.concatenate([u, w, t])
 
 
 def _newton(I: Interface, z0, tol, max_iter, stall_window=8):
     from .solvers.newton import newton
 
-    return newton(I.residual, z0, tol=tol, max_iter=max_iter, norm=I.norm, line_search=True,
-                  state=I.state, stall_window=stall_window)
+    work = np.empty((I.n, I.n))                 # the Jacobian of every step, in place
+
+    def residual(z, jacobian=True):
+        return I.residual(z, jacobian, out=work if jacobian else None)
+
+    return newton(residual, z0, tol=tol, max_iter=max_iter, norm=I.norm, line_search=True,
+                  state=I.state, stall_window=stall_window, tiny_steps=3,
+                  linear_solver=_dense_solve)
+
+
+def _dense_solve(J, b):
+    """The Newton step: LU of the dense interface Jacobian, which Interface.residual builds
+    afresh for every step (so it may be overwritten). An ill-conditioned J (a rigid mode that
+    the stick set guessed does not hold) is no error here: Newton rejects a useless step."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", sla.LinAlgWarning)
+        return sla.solve(J, b, overwrite_a=True, check_finite=False)
 
 
 def _failure(message, z, history, stages, diagnosis, iterations) -> ConvergenceError:

@@ -415,7 +415,7 @@ def _result(case, fnd, bdy, free_F, free_B, fB1, I, FF, FB, face, sol, info, law
         tq = t
         slide = I.node_norm(t - I.rho * s) > I.nu_F * np.maximum(lamT, 0.0)
     else:
-        tq, _, _, slide = I.ko(s, lamT)
+        tq, _, _, slide = I.ko(s, lamT, jacobian=False)
     q = I.R.T @ tq
     # per node arrays on the face (C order over the face grid)
     fshape = fnd.grid.face("top").grid.shape

@@ -54,7 +54,8 @@ def newton(residual_and_jacobian: Callable, x0, *, tol: float = 1e-10, max_iter:
            norm: Callable = np.linalg.norm, line_search: bool = True,
            state: Callable | None = None, linear_solver: Callable | None = None,
            armijo: float = 1e-4, min_step: float = 2.0**-10,
-           stall_window: int | None = None, stall_factor: float = 0.5) -> NewtonResult:
+           stall_window: int | None = None, stall_factor: float = 0.5,
+           tiny_steps: int | None = None, tiny_step: float = 2.0**-5) -> NewtonResult:
     """Damped Newton iteration for R(x) = 0.
 
     Parameters
@@ -79,6 +80,11 @@ def newton(residual_and_jacobian: Callable, x0, *, tol: float = 1e-10, max_iter:
         ``linear_solver(J, b) -> dx``; default :func:`sparse_lu_solve`.
     stall_window, stall_factor : optional stagnation test: stop (not converged) when the merit
         has not dropped below ``stall_factor`` times its value ``stall_window`` steps earlier.
+    tiny_steps, tiny_step : optional: stop (not converged) when the last ``tiny_steps`` accepted
+        step lengths are all below ``tiny_step`` and the merit has not dropped by 10 % over
+        them (the line search collapsing without progress: the Newton direction is useless).
+
+    The Jacobian is evaluated only where a step is taken from (not at the converged iterate).
 
     Returns
     -------
@@ -104,6 +110,9 @@ def newton(residual_and_jacobian: Callable, x0, *, tol: float = 1e-10, max_iter:
     converged = False
     it = 0
     for it in range(1, max_iter + 1):
+        if J is None:
+            R, J = residual_and_jacobian(x, jacobian=True)
+            n_res += 1
         t1 = time.perf_counter()
         try:
             dx = solve(J, -R)
@@ -131,10 +140,7 @@ def newton(residual_and_jacobian: Callable, x0, *, tol: float = 1e-10, max_iter:
             if alpha < min_step:
                 break
         rt, alpha, xt, Rt = best
-        x = xt
-        R, J = residual_and_jacobian(x, jacobian=True)
-        n_res += 1
-        r = float(norm(R))
+        x, R, J, r = xt, Rt, None, rt
         history.append(r)
         steps.append(alpha)
         st_new = state(x) if state is not None else None
@@ -148,6 +154,11 @@ def newton(residual_and_jacobian: Callable, x0, *, tol: float = 1e-10, max_iter:
         if stall_window and it >= stall_window and r > stall_factor * history[-1 - stall_window]:
             message = (f"stagnated at iteration {it}: merit {r:.3e} vs "
                        f"{history[-1 - stall_window]:.3e} {stall_window} steps earlier")
+            break
+        if tiny_steps and it >= tiny_steps and max(steps[-tiny_steps:]) < tiny_step \
+                and r > 0.9 * history[-1 - tiny_steps]:
+            message = (f"stagnated at iteration {it}: the last {tiny_steps} step lengths below "
+                       f"{tiny_step:g} without lowering the merit by 10 % ({r:.3e})")
             break
     return NewtonResult(x=x, iterations=it, history=history, converged=converged,
                         message=message, steps=steps, n_factorisations=n_fact,

@@ -14,7 +14,10 @@ KKT conditions (multipliers lam in K, the same self-dual cone):
 
 Method: Mehrotra predictor-corrector with the Nesterov-Todd scaling W_j of every cone (W lam =
 W^-1 x_K), so that each iteration is one dense Cholesky factorisation of P + blockdiag(W^-2, 0)
-and two solves. The iterates stay strictly inside the cones; the step is 0.99 of the largest one
+and two solves. Where P has zero rows on the cones' axis components (a linear cost on them: the
+Tresca problem), those components are eliminated cone by cone before the factorisation (exact:
+their block of the matrix is the diagonal of the W^-2 axis entries), so the dense factorisation
+has the size of the remaining unknowns (half of a plane problem's). The iterates stay strictly inside the cones; the step is 0.99 of the largest one
 that does. The problem is normalised first (P by max |P_ii|, x by the size of the solution of
 (P + I_K) x = q), so the iteration does not depend on the units. Cone determinants are formed as
 (y_0 - ||y_bar||)(y_0 + ||y_bar||), without the cancellation of y_0^2 - ||y_bar||^2 near the
@@ -100,11 +103,13 @@ class _Cones:
         return y
 
 
-def solve_socqp(P, q, dims, *, tol: float = 1e-9, max_iter: int = 100) -> SocqpResult:
+def solve_socqp(P, q, dims, *, tol: float = 1e-9, max_iter: int = 100,
+                eliminate: bool = True) -> SocqpResult:
     """Solve the cone QP of the module docstring. P (n, n) dense symmetric PSD (see above), q (n,),
     dims the cone dimensions (each >= 2) of the leading cone block of x. Returns
     :class:`SocqpResult` (the best iterate by residual; ``converged`` when it is below 1000 tol,
-    the rounding floor of an interior-point method that has stalled)."""
+    the rounding floor of an interior-point method that has stalled). ``eliminate``: eliminate the
+    cones' axis components where P has zero rows there (the same iterates, a smaller matrix)."""
     P = np.asarray(P, float)
     q = np.asarray(q, float)
     C = _Cones(dims)
@@ -125,6 +130,7 @@ def solve_socqp(P, q, dims, *, tol: float = 1e-9, max_iter: int = 100) -> SocqpR
     x0 = float(np.abs(x).max())
     e = np.zeros(m)
     e[C.offsets] = 1.0
+    elim = _Elimination(Pn, C) if eliminate and not np.any(Pn[C.offsets]) else None
     history = []
     best = (np.inf, x, lam)
     it = 0
@@ -144,7 +150,7 @@ def solve_socqp(P, q, dims, *, tol: float = 1e-9, max_iter: int = 100) -> SocqpR
             break
         try:
             with np.errstate(divide="raise", invalid="raise", over="raise", under="ignore"):
-                x, lam = _step(Pn, C, x, lam, rd, gap, e, m)
+                x, lam = _step(Pn, C, x, lam, rd, gap, e, m, elim)
         except (np.linalg.LinAlgError, ValueError, FloatingPointError, ZeroDivisionError):
             break                                     # rounding at the cone boundary
     r, x, lam = best
@@ -152,7 +158,44 @@ def solve_socqp(P, q, dims, *, tol: float = 1e-9, max_iter: int = 100) -> SocqpR
                        float(np.abs(x).max() / x0))
 
 
-def _step(Pn, C: _Cones, x, lam, rd, gap, e, m):
+class _Elimination:
+    """The cones' axis components R (zero rows of P) and the rest O: the Newton matrix
+    P + blockdiag(H_j) (H_j = W_j^-2) has K_RR = diag(H_j[0, 0]) and K_RO coupling each axis
+    only to its own cone, so K_OO - K_OR K_RR^-1 K_RO = P_OO + blockdiag(H_j[1:, 1:] -
+    h_j h_jᵀ / H_j[0, 0]), h_j = H_j[1:, 0], is the matrix to factorise."""
+
+    def __init__(self, Pn, C: _Cones):
+        n = Pn.shape[0]
+        self.R = C.offsets
+        self.O = np.setdiff1d(np.arange(n), self.R)
+        self.POO = Pn[np.ix_(self.O, self.O)]
+        pos = np.full(n, -1)
+        pos[self.O] = np.arange(self.O.size)
+        self.tails = [pos[rows[:, 1:]] for rows in C.groups]     # (k, d-1) positions in O
+        self.heads = [rows[:, 0] for rows in C.groups]
+
+    def factor(self, H: list):
+        K = self.POO.copy()
+        self.H = H
+        for t, Hg in zip(self.tails, H):
+            h = Hg[:, 1:, 0]
+            K[t[:, :, None], t[:, None, :]] += Hg[:, 1:, 1:] - \
+                h[:, :, None] * h[:, None, :] / Hg[:, 0, 0][:, None, None]
+        self.cf = sla.cho_factor(K)
+        return self
+
+    def solve(self, rhs):
+        rO = rhs[self.O].copy()
+        for t, r, Hg in zip(self.tails, self.heads, self.H):
+            rO[t] -= Hg[:, 1:, 0] * (rhs[r] / Hg[:, 0, 0])[:, None]
+        dx = np.empty_like(rhs)
+        dx[self.O] = xO = sla.cho_solve(self.cf, rO)
+        for t, r, Hg in zip(self.tails, self.heads, self.H):
+            dx[r] = (rhs[r] - np.einsum("kj,kj->k", Hg[:, 0, 1:], xO[t])) / Hg[:, 0, 0]
+        return dx
+
+
+def _step(Pn, C: _Cones, x, lam, rd, gap, e, m, elim=None):
     """One Mehrotra predictor-corrector step (raises on non-finite arithmetic)."""
     blocks = [(rows, *_nt(x[rows], lam[rows])) for rows in C.groups]
 
@@ -163,15 +206,22 @@ def _step(Pn, C: _Cones, x, lam, rd, gap, e, m):
         return out
 
     ell = bmul(0, lam)
-    K = Pn.copy()
-    for rows, Wg, Wig in blocks:
-        K[rows[:, :, None], rows[:, None, :]] += np.einsum("kij,kjl->kil", Wig, Wig)
-    cf = sla.cho_factor(K)
+    H = [np.einsum("kij,kjl->kil", Wig, Wig) for rows, Wg, Wig in blocks]
+    if elim is not None:
+        lin = elim.factor(H).solve
+    else:
+        K = Pn.copy()
+        for (rows, _, _), Hg in zip(blocks, H):
+            K[rows[:, :, None], rows[:, None, :]] += Hg
+        cf = sla.cho_factor(K)
+
+        def lin(rhs):
+            return sla.cho_solve(cf, rhs)
 
     def direction(xi):
         rhs = -rd.copy()
         rhs[:m] += bmul(1, xi)
-        dx = sla.cho_solve(cf, rhs)
+        dx = lin(rhs)
         return dx, bmul(1, xi - bmul(1, dx[:m]))
 
     dxa, dla = direction(C.apply(_jsolve, ell, -C.apply(_jprod, ell, ell)))
