@@ -563,3 +563,29 @@ def test_q2p1_interface_pressure_is_smooth():
         p = np.asarray(r.contact["pressure"])
         wiggle = np.abs(p[1:-1] - (p[:-2] + p[2:]) / 2)[5:-5].max() / np.abs(p).max()
         assert wiggle < 0.01, (element, wiggle)
+
+
+def test_newton_stops_when_its_line_search_collapses_and_skips_the_last_jacobian():
+    """R(x) = x^2 + 1 has no root: from x = 0.1 the steps shrink below 1/32 without progress,
+    and with ``tiny_steps`` the method stops after 3 of them instead of running its budget; on
+    a problem it solves, the Jacobian is formed once per step taken, not at the answer."""
+    calls = {"jac": 0}
+
+    def nope(x, jacobian=True):
+        calls["jac"] += jacobian
+        return np.array([x[0] ** 2 + 1.0]), (np.array([[2.0 * x[0]]]) if jacobian else None)
+
+    plain = newton(nope, np.array([0.1]), max_iter=40)
+    quick = newton(nope, np.array([0.1]), max_iter=40, tiny_steps=3)
+    assert not plain.converged and not quick.converged
+    assert "step lengths below" in quick.message and quick.iterations < plain.iterations
+    assert quick.iterations <= 6
+
+    def square(x, jacobian=True):
+        calls["jac"] += jacobian
+        return x ** 2 - 4.0, (sp.diags(2.0 * x) if jacobian else None)
+
+    calls["jac"] = 0
+    res = newton(square, np.array([3.0, 1.0]), tol=1e-12)
+    assert res.converged and np.allclose(res.x, 2.0)
+    assert calls["jac"] == res.iterations

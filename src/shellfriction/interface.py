@@ -57,7 +57,6 @@ from __future__ import annotations
 import time
 import warnings
 from dataclasses import dataclass, field, replace
-
 from functools import cached_property
 
 import numpy as np
@@ -238,7 +237,7 @@ class Interface:
         else:
             # via λ: dq = Rᵀ diag(∂t/∂λ) ∂λ_T/∂(u, w); every w entry of a node has that node's
             # λ row, so row i of dq is coef_i times the λ row of its node
-            coef = self.Rs.T @ (dt_dl * self._has_lambda)
+            coef = self.Rs.T @ dt_dl
             self._add_lambda_rows(J, self.iT, coef)
             self._add_lambda_rows(J, nU + np.arange(nW), -coef)
             M = self.Rs.T @ dt_ds @ self.Rs                           # via s = R w
@@ -254,27 +253,23 @@ class Interface:
         return np.hstack([SBN, SBN[:, self.iT]])
 
     @cached_property
-    def _lambda_row(self) -> np.ndarray:
-        """The row of ∂λ/∂(u, w) (the normal DOF) of each w entry's node; 0 where the node has
-        no normal DOF (then :attr:`_has_lambda` is 0)."""
+    def _lambda_rows(self) -> tuple:
+        """For each w entry: the row of ∂λ/∂(u, w) (its node's normal DOF; 0 where the node
+        has none) and 1.0 where it has one, else 0.0."""
         pos = np.full(self.n_nodes, -1)
         pos[self.node_N] = np.arange(self.node_N.size)
-        return np.maximum(pos[self.node_T], 0)
-
-    @cached_property
-    def _has_lambda(self) -> np.ndarray:
-        pos = np.full(self.n_nodes, -1)
-        pos[self.node_N] = np.arange(self.node_N.size)
-        return (pos[self.node_T] >= 0).astype(float)
+        row = pos[self.node_T]
+        return np.maximum(row, 0), (row >= 0).astype(float)
 
     def _add_lambda_rows(self, J, rows, coef, chunk: int = 256):
         """J[rows[i], :nU + nW] += coef_i ∂λ/∂(u, w) of w entry i's node, a few rows at a time
         (no temporary of the Jacobian's size: fresh large arrays are slow to touch)."""
         nz = self.nU + self.nW
-        coef = coef * self._has_lambda
+        lam_row, has = self._lambda_rows
+        coef = coef * has
         for k in range(0, rows.size, chunk):
             sl = slice(k, k + chunk)
-            J[rows[sl], :nz] += coef[sl, None] * self._dlam[self._lambda_row[sl]]
+            J[rows[sl], :nz] += coef[sl, None] * self._dlam[lam_row[sl]]
 
     @cached_property
     def _J0(self) -> np.ndarray:
