@@ -1,5 +1,6 @@
 """The README's examples run as written: every ```python block, and every line of the CLI
-tutorial block (except the ones that need a Dask scheduler or regenerate the whole paper)."""
+tutorial block (except the ones that need a Dask scheduler or regenerate the whole paper; a
+python block that starts with "# needs ..." is only compiled)."""
 
 import os
 import re
@@ -30,7 +31,10 @@ def test_python_examples_run(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     ns = {"__name__": "__readme__"}
     for i, code in enumerate(blocks("python")):
-        exec(compile(code, f"README.md python block {i}", "exec"), ns)
+        compiled = compile(code, f"README.md python block {i}", "exec")
+        if code.startswith("# needs "):       # e.g. a SLURM cluster: compiled, not run
+            continue
+        exec(compiled, ns)
 
 
 def _cli_lines():
