@@ -60,3 +60,24 @@ def test_interface_jacobian_is_the_derivative_of_the_residual(monkeypatch, dim, 
                   - I.residual(point - h * d, jacobian=False)[0]) / (2 * h)
             Jd = J @ d
             np.testing.assert_allclose(Jd, fd, rtol=0, atol=1e-6 * np.abs(Jd).max())
+
+
+@pytest.mark.parametrize("law", ["kikuchi-oden", "coulomb"])
+@pytest.mark.parametrize("dim", [2, 3])
+def test_reduced_newton_step_is_the_full_newton_step(monkeypatch, dim, law):
+    """The step that Newton takes (u eliminated, :class:`ReducedStep`) solves the full Jacobian's
+    system, at and away from the solution."""
+    case = Case(nu_F=0.3, epsilon=1e-6, **CASES[dim])
+    I, z = _interface(monkeypatch, case, law)
+    rng = np.random.default_rng(10 + dim)
+    u, w, t = I.split(z)
+    scale = np.concatenate([np.full(I.nU, np.abs(u).max()), np.full(I.nW, np.abs(w).max())]
+                           + ([np.full(I.nW, np.abs(t).max())] if t is not None else []))
+    for point in (I.tied(), z + 0.05 * scale * rng.standard_normal(z.size)):
+        R, J = I.residual(point)
+        R2, step = I.residual(point, reduced=True)
+        np.testing.assert_array_equal(R, R2)
+        b = -R + rng.standard_normal(R.size) * np.abs(R).max()        # any right-hand side
+        full = np.linalg.solve(J, b)
+        np.testing.assert_allclose(step.solve(b), full, rtol=0,
+                                   atol=1e-8 * np.abs(full).max())

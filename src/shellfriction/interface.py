@@ -195,9 +195,11 @@ class Interface:
         return P, D, dr, out
 
     # ------------------------------------------------------------------ residual
-    def residual(self, z, jacobian=True, out=None):
+    def residual(self, z, jacobian=True, out=None, reduced=False):
         """The interface residual R(z) and, with ``jacobian``, its generalised Jacobian (dense
-        n × n; written into ``out`` when given, a work array the caller reuses)."""
+        n × n; written into ``out`` when given, a work array the caller reuses); with
+        ``reduced``, instead of J a :class:`ReducedStep` that solves J dz = b with u eliminated
+        (the same Newton step, see :meth:`ReducedStep.solve`)."""
         u, w, t = self.split(z)
         v = self.body_face(u, w)
         rF = self.SF @ u
@@ -222,6 +224,11 @@ class Interface:
         R = np.concatenate([Ru, Rw] + ([C] if self.law == "coulomb" else []))
         if not jacobian:
             return R, None
+        if reduced:
+            if self.law == "coulomb":
+                return R, ReducedStep(self, f=dr * self.nu_F * (lamT > 0), D=D)
+            return R, ReducedStep(self, coef=self.Rs.T @ dt_dl,
+                                  M=self.Rs.T @ dt_ds @ self.Rs)
         nU, nW = self.nU, self.nW
         if out is None:
             J = self._J0.copy()
@@ -288,6 +295,18 @@ class Interface:
             J[c + np.arange(nW), c + np.arange(nW)] = 1.0
         return J
 
+    @cached_property
+    def eliminated(self) -> tuple:
+        """u eliminated: H_uu = S_F + S_B (SPD: the foundation is clamped) factorised, X =
+        H_uu⁻¹ H_uw with H_uw = S_B[:, T], the slip stiffness M = H_ww - H_uwᵀ X and the normal
+        force's derivative in w at fixed H_uu u + H_uw w, Λ_w = S_B[N, T] - S_B[N, :] X."""
+        cf = sla.cho_factor(self.SF + self.SB)
+        Huw = self.SB[:, self.iT]
+        X = sla.cho_solve(cf, Huw)
+        M = self.SB[np.ix_(self.iT, self.iT)] - Huw.T @ X
+        Lw = self.SB[np.ix_(self.iN, self.iT)] - self.SB[self.iN] @ X
+        return cf, X, M, Lw
+
     @staticmethod
     def _add(J, rows, col0, M):
         """J[rows[i], col0 + j] += M_ij for the entries of the sparse nW × nW matrix M (rows:
@@ -330,6 +349,63 @@ class Interface:
         s[ok] = -t[ok] * self.eps / (self.nu_F * lamT[ok])
         w = np.linalg.solve(self.R, s)
         return np.concatenate([u, w])
+
+
+class ReducedStep:
+    """The Newton step J dz = b of :meth:`Interface.residual` solved with the foundation's face
+    displacements u eliminated exactly. Adding the w rows to the u_T rows (the body's and the
+    foundation's tangential equations: the friction forces cancel) makes the u rows linear and
+    constant, H_uu du + H_uw dw = b̃_u, so du = y - X dw with y = H_uu⁻¹ b̃_u, and what remains
+    is a dense system of the w unknowns (Kikuchi–Oden; w and t for Coulomb), of size nW (2 nW)
+    instead of nU + nW (nU + 2 nW):
+
+    * Kikuchi–Oden (q = Rᵀ t(R w, λ)): [M - c ⊗ Λ_w - Rᵀ ∂t/∂s R] dw = b_w - J_wu y, with c the
+      friction force's λ-derivative per w entry and J_wu y = (S_B y)_T - c (∂λ/∂u y);
+    * Coulomb: [[M, -Rᵀ], [ρ D R - f ⊗ Λ_w, I - D]] (dw, dt) = (b_w - (S_B y)_T, b_C + f (∂λ/∂u y))
+      with f = ν_F H(λ) ∂Π/∂r.
+
+    (c ⊗ Λ_w: row i is c_i times the Λ_w row of w entry i's node.) The iterates are those of the
+    full Jacobian's (tested)."""
+
+    def __init__(self, I: Interface, *, coef=None, M=None, f=None, D=None):
+        self.I = I
+        cf, X, Mw, Lw = I.eliminated
+        lam_row, has = I._lambda_rows
+        nW = I.nW
+        if I.law == "coulomb":
+            self.f = f * has
+            S = np.empty((2 * nW, 2 * nW))
+            S[:nW, :nW] = Mw
+            S[:nW, nW:] = -I.R.T
+            S[nW:, :nW] = -self.f[:, None] * Lw[lam_row]
+            S[nW:, nW:] = np.eye(nW)
+            Interface._add(S, nW, nW, -D)
+            Interface._add(S, nW, 0, I.rho * (D @ I.Rs))
+        else:
+            self.f = coef * has
+            S = Mw - self.f[:, None] * Lw[lam_row]
+            Interface._add(S, 0, 0, -M)
+        self.S = S
+
+    def solve(self, b):
+        I = self.I
+        cf, X, _, _ = I.eliminated
+        nU, nW = I.nU, I.nW
+        lam_row, _ = I._lambda_rows
+        bu = b[:nU].copy()
+        bu[I.iT] += b[nU:nU + nW]
+        y = sla.cho_solve(cf, bu)
+        dlam_y = (I.SB[I.iN] @ y)[lam_row]
+        rhs = b[nU:].copy()
+        rhs[:nW] -= (I.SB[I.iT] @ y)
+        if I.law == "coulomb":
+            rhs[nW:] += self.f * dlam_y
+        else:
+            rhs[:nW] += self.f * dlam_y
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", sla.LinAlgWarning)
+            dr = sla.solve(self.S, rhs, overwrite_a=True, check_finite=False)
+        return np.concatenate([y - X @ dr[:nW], dr])
 
 
 # ====================================================================== building and solving
@@ -431,23 +507,19 @@ def ko_to_coulomb(C: Interface, K: Interface, zk) -> np.ndarray:
 def _newton(I: Interface, z0, tol, max_iter, stall_window=8):
     from .solvers.newton import newton
 
-    work = np.empty((I.n, I.n))                 # the Jacobian of every step, in place
-
     def residual(z, jacobian=True):
-        return I.residual(z, jacobian, out=work if jacobian else None)
+        return I.residual(z, jacobian, reduced=True)
 
     return newton(residual, z0, tol=tol, max_iter=max_iter, norm=I.norm, line_search=True,
                   state=I.state, stall_window=stall_window, tiny_steps=3,
-                  linear_solver=_dense_solve)
+                  linear_solver=_reduced_solve)
 
 
-def _dense_solve(J, b):
-    """The Newton step: LU of the dense interface Jacobian, which Interface.residual builds
-    afresh for every step (so it may be overwritten). An ill-conditioned J (a rigid mode that
-    the stick set guessed does not hold) is no error here: Newton rejects a useless step."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", sla.LinAlgWarning)
-        return sla.solve(J, b, overwrite_a=True, check_finite=False)
+def _reduced_solve(J: ReducedStep, b):
+    """The Newton step with u eliminated (:class:`ReducedStep`). An ill-conditioned system (a
+    rigid mode that the stick set guessed does not hold) is no error here: Newton rejects a
+    useless step."""
+    return J.solve(b)
 
 
 def _failure(message, z, history, stages, diagnosis, iterations) -> ConvergenceError:

@@ -81,9 +81,8 @@ class SlipProblem:
 
     def __init__(self, I, spring: float = SPRING):
         self.I = I
-        self.cf = sla.cho_factor(I.SF + I.SB)
+        self.cf, _, M, Lw = I.eliminated                  # u eliminated (Interface.eliminated)
         self.Huw = I.SB[:, I.iT]
-        M = I.SB[np.ix_(I.iT, I.iT)] - self.Huw.T @ sla.cho_solve(self.cf, self.Huw)
         self.Rinv = sla.solve_triangular(I.R, np.eye(I.nW)) if I.nW else np.zeros((0, 0))
         A0 = self.Rinv.T @ M @ self.Rinv
         self.A0 = 0.5 * (A0 + A0.T)
@@ -91,7 +90,6 @@ class SlipProblem:
         self.nodes = np.unique(I.node_T)
         self.blocks = [np.flatnonzero(I.node_T == k) for k in self.nodes]
         # λ = Λ s + λ₀: the normal force is affine in the slips
-        Lw = I.SB[np.ix_(I.iN, I.iT)] - I.SB[I.iN] @ sla.cho_solve(self.cf, self.Huw)
         self.Lam = Lw @ self.Rinv
         pos = np.full(I.n_nodes, -1)
         pos[I.node_N] = np.arange(I.node_N.size)
