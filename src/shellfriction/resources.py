@@ -277,9 +277,10 @@ def _two_body_2d(case) -> MemoryEstimate:
 def _two_body_3d(case) -> MemoryEstimate:
     """Both 3D bodies factorised with their interface Schur complements, and the dense interface
     Newton (5 unknowns per interface node with Kikuchi-Oden, 7 with Coulomb; the Jacobian, its
-    LU and the per-node block masks). The factor and dense coefficients are Model A's 3D ones
-    (the same factorisation and dense kernels); checked on 9 x 33 x 9 x 5 and 13 x 49 x 9 x 5
-    (see tests/test_resources.py)."""
+    LU and the per-node block masks; an upper bound since the Newton step eliminates u, its
+    dense system having 2 unknowns per node, 4 with Coulomb). The factor and dense coefficients
+    are Model A's 3D ones (the same factorisation and dense kernels); checked on 9 x 33 x 9 x 5
+    and 13 x 49 x 9 x 5 (see tests/test_resources.py)."""
     N1, N2, N3 = int(case.N1), int(case.N2), int(case.N3)
     N3b = int(getattr(case, "N3_body", 9))
     cells = (N1 - 1) * (N2 - 1) * ((N3 - 1) + (N3b - 1))
