@@ -195,11 +195,10 @@ class Interface:
         return P, D, dr, out
 
     # ------------------------------------------------------------------ residual
-    def residual(self, z, jacobian=True, out=None, reduced=False):
+    def residual(self, z, jacobian=True, reduced=False):
         """The interface residual R(z) and, with ``jacobian``, its generalised Jacobian (dense
-        n × n; written into ``out`` when given, a work array the caller reuses); with
-        ``reduced``, instead of J a :class:`ReducedStep` that solves J dz = b with u eliminated
-        (the same Newton step, see :meth:`ReducedStep.solve`)."""
+        n × n); with ``reduced``, instead of J a :class:`ReducedStep` that solves J dz = b with
+        u eliminated (the same Newton step, see :meth:`ReducedStep.solve`)."""
         u, w, t = self.split(z)
         v = self.body_face(u, w)
         rF = self.SF @ u
@@ -230,11 +229,7 @@ class Interface:
             return R, ReducedStep(self, coef=self.Rs.T @ dt_dl,
                                   M=self.Rs.T @ dt_ds @ self.Rs)
         nU, nW = self.nU, self.nW
-        if out is None:
-            J = self._J0.copy()
-        else:
-            J = out
-            np.copyto(J, self._J0)
+        J = self._J0.copy()
         if self.law == "coulomb":
             # C = t - Π(t - ρ R w, ν_F λ⁺): ∂C/∂t = I - D, ∂C/∂w = ρ D R, ∂C/∂λ = -dr ν_F H
             c = nU + nW
