@@ -364,7 +364,7 @@ class ReducedStep:
 
     def __init__(self, I: Interface, *, coef=None, M=None, f=None, D=None):
         self.I = I
-        cf, X, Mw, Lw = I.eliminated
+        _, _, Mw, Lw = I.eliminated
         lam_row, has = I._lambda_rows
         nW = I.nW
         if I.law == "coulomb":
@@ -383,6 +383,8 @@ class ReducedStep:
         self.S = S
 
     def solve(self, b):
+        """dz with J dz = b. An ill-conditioned system (a rigid mode that the stick set guessed
+        does not hold) is no error here: Newton rejects a useless step."""
         I = self.I
         cf, X, _, _ = I.eliminated
         nU, nW = I.nU, I.nW
@@ -507,14 +509,7 @@ def _newton(I: Interface, z0, tol, max_iter, stall_window=8):
 
     return newton(residual, z0, tol=tol, max_iter=max_iter, norm=I.norm, line_search=True,
                   state=I.state, stall_window=stall_window, tiny_steps=3,
-                  linear_solver=_reduced_solve)
-
-
-def _reduced_solve(J: ReducedStep, b):
-    """The Newton step with u eliminated (:class:`ReducedStep`). An ill-conditioned system (a
-    rigid mode that the stick set guessed does not hold) is no error here: Newton rejects a
-    useless step."""
-    return J.solve(b)
+                  linear_solver=ReducedStep.solve)
 
 
 def _failure(message, z, history, stages, diagnosis, iterations) -> ConvergenceError:
