@@ -98,3 +98,29 @@ def test_3d_loads_have_the_right_resultants():
     d = np.abs(np.diff(vals, axis=0))
     assert observed_order(hs[1:], d[:, 0]) >= 1.8 and observed_order(hs[1:], d[:, 1]) >= 1.8
     assert vals[-1, 0] > 0 and vals[-1, 1] > 0
+
+
+def _per_cell_K(B):
+    """The stiffness from every cell's own element matrix (no x¹ repetition)."""
+    import scipy.sparse as sp
+    ne, nc = B.cells.shape
+    d, nn = B.dim, B.grid.n_nodes
+    Ke = B.element_matrices(np.arange(ne))
+    dofs = (np.arange(d)[None, :, None] * nn + B.cells[:, None, :]).reshape(ne, -1)
+    m = dofs.shape[1]
+    return sp.coo_matrix((Ke.ravel(), (np.repeat(dofs, m, axis=1).ravel(),
+                                       np.tile(dofs, (1, m)).ravel())),
+                         shape=(d * nn, d * nn)).tocsr()
+
+
+def test_x1_repetition_of_element_matrices_only_where_the_chart_repeats():
+    # a cylinder repeats along x¹: one layer of element matrices serves all, and K is the
+    # per-cell one; a tapering limb does not, and is assembled cell by cell
+    cyl = solid(Extruded(Ellipse(2.0, 1.5), 3.0), 0.8, (5, 9, 4))
+    assert cyl._x1_slab() == 8 * 3
+    K = cyl.K
+    K0 = _per_cell_K(cyl)
+    assert abs(K - K0).max() <= 1e-14 * abs(K0).max()
+    limb = solid(Limb(2.0, 2.5, 4.0, a_end=1.6, b_end=2.0, bulge=0.1), 1.0, (4, 7, 3))
+    assert limb._x1_slab() == 0
+    assert abs(limb.K - _per_cell_K(limb)).max() <= 1e-14 * abs(limb.K).max()

@@ -222,45 +222,66 @@ class ElasticBody:
         E += 0.5 * (np.swapaxes(Glow, 2, 3) + Glow)[..., None] * N[None, :, None, None, None, :]
         return E, gi, wq
 
+    def element_matrices(self, sel) -> np.ndarray:
+        """Element stiffness matrices (len(sel), d·2^d, d·2^d) of the Q1 cells ``sel``, local DOF
+        (c, a) at c·2^d + a: Σ_q w_q √g [λ (g^ij B_ij)ᵀ(g^kl B_kl) + 2μ B_ijᵀ g^ik g^jl B_kl]
+        with B the strain matrix at a Gauss point, as batched matrix products."""
+        d = self.dim
+        m = d * self._cells.shape[1]
+        E, gi, wq = self.strain_operator(sel)
+        n, nq = E.shape[:2]
+        Em = E.reshape(n, nq, d, d, m)                                       # [e,q,i,j,(c a)]
+        tr = np.einsum("eqij,eqijm->eqm", gi, Em, optimize=True)
+        # Eup_ij = g^ik E_kl g^lj (gi symmetric), as batched products on the (i, j) axes
+        Et = np.moveaxis(Em, -1, 2)                                          # [e,q,m,i,j]
+        Eup = gi[:, :, None] @ Et @ gi[:, :, None]
+        w = wq[:, :, None]
+        Bt = (Et * w[..., None, None]).reshape(n, nq, m, d * d)
+        mu, lam = self.mu, self.lam
+        if np.ndim(mu) or np.ndim(lam):                      # layers: one value per x³ cell
+            mu = np.broadcast_to(self.per_cell(mu, sel), (n,))[:, None, None]
+            lam = np.broadcast_to(self.per_cell(lam, sel), (n,))[:, None, None]
+        Ke = 2 * mu * np.einsum("eqmk,eqnk->emn", Bt, Eup.reshape(n, nq, m, d * d), optimize=True)
+        Ke += lam * np.einsum("eqm,eqn->emn", tr * w, tr, optimize=True)
+        return Ke
+
+    def _x1_slab(self) -> int:
+        """The number of cells in one x¹ layer of a 3D body whose element matrices repeat along
+        x¹ (0 if they do not): the chart's metric, inverse, √g and Christoffel symbols at the
+        Gauss points are the same in every x¹ layer (compared exactly; e.g. a cylinder) and
+        the x¹ cells are equal (materials vary along x³ only)."""
+        g = self.grid
+        if self.dim != 3 or g.periodic[0] or g.cell_shape[0] < 2:
+            return 0
+        h1 = g.cell_sizes(0)
+        if not (h1 == h1[0]).all():
+            return 0
+        G, _ = self._gauss_geometry
+        for A in (G.g, G.ginv, G.sqrt_g, G.Gamma):          # trailing axes: (x¹, x², x³) points
+            if not (A == A[..., :1, :, :]).all():
+                return 0
+        return int(np.prod(g.cell_shape[1:]))
+
     @cached_property
     def K(self) -> sp.csr_matrix:
-        """Stiffness matrix (n_dofs × n_dofs, CSR) in the grid's DOF order.
-
-        Per cell, with B the (d², d·2^d) strain matrix at a Gauss point, the element matrix is
-        Σ_q w_q √g [λ (g^ij B_ij)ᵀ(g^kl B_kl) + 2μ B_ijᵀ g^ik g^jl B_kl], evaluated as batched
-        matrix products. Element "q2p1": :attr:`shellfriction.fem.mixed.MixedQ2P1.K`."""
+        """Stiffness matrix (n_dofs × n_dofs, CSR) in the grid's DOF order, from
+        :meth:`element_matrices`; where they repeat along x¹ (:meth:`_x1_slab`) those of one
+        x¹ layer of cells serve every layer. Element "q2p1": :attr:`shellfriction.fem.mixed.
+        MixedQ2P1.K`."""
         if self.mixed is not None:
             return self.mixed.K
         cells = self._cells
         ne, nc = cells.shape
         d, nn = self.dim, self.grid.n_nodes
         m = d * nc
-        rows_all, cols_all, vals_all = [], [], []
-        for s in range(0, ne, self.chunk):
-            sel = np.arange(s, min(ne, s + self.chunk))
-            E, gi, wq = self.strain_operator(sel)
-            n, nq = E.shape[:2]
-            Em = E.reshape(n, nq, d, d, m)                                   # [e,q,i,j,(c a)]
-            tr = np.einsum("eqij,eqijm->eqm", gi, Em, optimize=True)
-            # Eup_ij = g^ik E_kl g^lj (gi symmetric), as batched products on the (i, j) axes
-            Et = np.moveaxis(Em, -1, 2)                                      # [e,q,m,i,j]
-            Eup = gi[:, :, None] @ Et @ gi[:, :, None]
-            w = wq[:, :, None]
-            Bt = (Et * w[..., None, None]).reshape(n, nq, m, d * d)
-            mu, lam = self.mu, self.lam
-            if np.ndim(mu) or np.ndim(lam):                  # layers: one value per x³ cell
-                mu = np.broadcast_to(self.per_cell(mu, sel), (n,))[:, None, None]
-                lam = np.broadcast_to(self.per_cell(lam, sel), (n,))[:, None, None]
-            Ke = 2 * mu * np.einsum("eqmk,eqnk->emn", Bt, Eup.reshape(n, nq, m, d * d),
-                                    optimize=True)
-            Ke += lam * np.einsum("eqm,eqn->emn", tr * w, tr, optimize=True)
-            dofs = (np.arange(d)[None, :, None] * nn + cells[sel][:, None, :]).reshape(n, -1)
-            rows_all.append(np.repeat(dofs, m, axis=1).ravel())
-            cols_all.append(np.tile(dofs, (1, m)).ravel())
-            vals_all.append(Ke.ravel())
-        K = sp.coo_matrix((np.concatenate(vals_all),
-                           (np.concatenate(rows_all), np.concatenate(cols_all))),
-                          shape=(d * nn, d * nn)).tocsr()
+        slab = self._x1_slab()
+        n_eval = slab or ne
+        Ke = np.concatenate([self.element_matrices(np.arange(s, min(n_eval, s + self.chunk)))
+                             for s in range(0, n_eval, self.chunk)])
+        vals = np.broadcast_to(Ke, (ne // n_eval,) + Ke.shape).ravel()
+        dofs = (np.arange(d)[None, :, None] * nn + cells[:, None, :]).reshape(ne, m)
+        K = sp.coo_matrix((vals, (np.repeat(dofs, m, axis=1).ravel(),
+                                  np.tile(dofs, (1, m)).ravel())), shape=(d * nn, d * nn)).tocsr()
         K.sum_duplicates()
         return K
 
