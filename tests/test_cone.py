@@ -644,3 +644,44 @@ def test_jordan_algebra_nt_scaling_and_step(d):
     assert (soc.margin(X[fin] + 0.999 * a[fin, None] * dX[fin]) > 0).all()
     if (~fin).any():
         assert (soc.margin(X[~fin] + 1e6 * dX[~fin]) >= 0).all()
+
+
+# ================================================= the dual operator's reordered, tiled path
+def test_staircase_solve_and_gram_equal_the_dense_ones():
+    import scipy.linalg as sla
+    from shellfriction.solvers.cone.dual import first_touch_order, staircase_gram, staircase_solve
+    rng = np.random.default_rng(11)
+    n, k = 700, 300
+    A = rng.standard_normal((n, n))
+    U = sla.cholesky(A @ A.T + n * np.eye(n), lower=False)
+    first = rng.integers(0, n, k)
+    B = rng.standard_normal((n, k))
+    B[np.arange(n)[:, None] < first[None, :]] = 0.0
+    Y0 = sla.solve_triangular(U, B, trans="T")
+    Y = staircase_solve(U, np.asfortranarray(B), first, tile=64)
+    assert np.abs(Y - Y0).max() <= 1e-13 * np.abs(Y0).max()
+    assert (Y[np.arange(n)[:, None] < first[None, :]] == 0.0).all()
+    G = staircase_gram(Y, first, block=48)
+    assert (G == G.T).all()
+    assert np.abs(G - Y0.T @ Y0).max() <= 1e-13 * np.abs(Y0.T @ Y0).max()
+    # the order of the unknowns by the first row of C touching them
+    C = sp.csr_matrix(np.array([[0, 0, 1.0, 0], [1.0, 0, 0, 0], [0, 2.0, 0, 0]]))
+    np.testing.assert_array_equal(first_touch_order(C), [2, 0, 1, 3])
+    assert first_touch_order(sp.identity(3, format="csr")) is None
+
+
+def test_dual_operator_reordered_path_gives_the_same_answer(monkeypatch):
+    from shellfriction.solvers.cone.dual import DualOperator
+    # a Model-A face problem (C couples the components of one node, stored component-major)
+    pr = ConeProblem(*_bench().face_problem(5, 17))
+    ref = ssn_solve(pr, fallback=False)
+    w = ref.w
+    monkeypatch.setattr(DualOperator, "STAIRCASE_MIN", 0)
+    op = DualOperator(pr)
+    assert op.staircase and op.perm is not None
+    x = np.random.default_rng(5).standard_normal(pr.n)
+    assert np.abs(pr.P @ op.solve(x) - x).max() <= 1e-10 * np.abs(x).max()
+    out = ssn_solve(pr, fallback=False, op=op)
+    assert out.method == "ssn" and out.history[-1]["residual"] <= 1e-10
+    assert np.abs(out.w - w).max() <= 1e-12 * np.abs(w).max()
+    assert np.abs(out.lam - ref.lam).max() <= 1e-10 * np.abs(ref.lam).max()

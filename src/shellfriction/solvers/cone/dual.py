@@ -6,6 +6,13 @@ cached and extended as E grows (as :mod:`.lcp` computes W's columns lazily); onc
 :attr:`DualOperator.FULL_FRACTION` of all rows (and C is sparse) W is formed whole from P^-1
 (LAPACK potri), which is then cheaper. Every other product with W costs one solve with the
 factor.
+
+The unknowns of P are factorised in the order in which the rows of C first touch them (for
+Model A's C, which couples the unknowns of one node per cone, node by node). A column of
+C_E^T is then zero above its first nonzero row f, and so is the column of Y: the triangular
+solve and the Gram matrix run on tiles of rows with only the columns that have reached them
+(:func:`staircase_solve`, :func:`staircase_gram`), about a third of the dense flops where
+the f are spread evenly.
 """
 
 from __future__ import annotations
@@ -31,14 +38,25 @@ class DualOperator:
     def __init__(self, problem):
         t0 = time.perf_counter()
         self.problem = problem
+        self.staircase = problem.n >= self.STAIRCASE_MIN
+        self.perm = first_touch_order(problem.C) if self.staircase else None
+        P = problem.P
+        if self.perm is not None:                   # the copy cho_factor would make anyway
+            P = P[np.ix_(self.perm, self.perm)].T      # symmetric: F-ordered, no second copy
+            self.iperm = np.argsort(self.perm)
         try:
-            self.cf = sla.cho_factor(problem.P, lower=False, check_finite=False)
+            self.cf = sla.cho_factor(P, lower=False, overwrite_a=self.perm is not None,
+                                     check_finite=False)
         except np.linalg.LinAlgError:
             raise ParameterError("P", "matrix whose Cholesky factorisation fails",
                                  "symmetric positive definite") from None
+        del P
         self.seconds_factor = time.perf_counter() - t0
         self.seconds_columns = 0.0
         self.C = problem.C
+        # C with its columns in the factor's order
+        self.Cp = self.C if self.perm is None else (self.C[:, self.perm] if sp.issparse(self.C)
+                                                    else np.asarray(self.C)[:, self.perm])
         self.idx = problem.index
         self.pos = np.full(problem.m, -1, np.int64)
         self.cached = np.zeros(problem.n_cones, bool)
@@ -53,9 +71,15 @@ class DualOperator:
     #: the flop rate of trsm/syrk; W from P^-1 is also a little less accurate, which a lower
     #: threshold shows as a rejected polishing step on the face problems of tests/test_cone.py)
     FULL_FRACTION = 0.75
+    #: the size of P from which its unknowns are reordered and Y, W_EE computed by tiles
+    #: (below a few tiles of :func:`staircase_solve` there are no zeros to skip)
+    STAIRCASE_MIN = 2048
 
     def solve(self, b):
-        return sla.cho_solve(self.cf, b, check_finite=False)
+        """P^-1 b (b of shape (n,) or (n, k), in the problem's order)."""
+        if self.perm is None:
+            return sla.cho_solve(self.cf, b, check_finite=False)
+        return sla.cho_solve(self.cf, b[self.perm], check_finite=False)[self.iperm]
 
     def _make_full(self, block: int = 1024):
         Pinv, info = sla.lapack.dpotri(self.cf[0], lower=0)
@@ -64,7 +88,7 @@ class DualOperator:
         iu = np.tril_indices_from(Pinv, -1)
         Pinv[iu] = Pinv.T[iu]
         m = self.problem.m
-        C = sp.csr_matrix(self.C) if sp.issparse(self.C) else np.asarray(self.C)
+        C = sp.csr_matrix(self.Cp) if sp.issparse(self.Cp) else np.asarray(self.Cp)
         G = np.empty((m, m))
         for i0 in range(0, m, block):                       # W = C P^-1 C^T by row blocks
             i1 = min(m, i0 + block)
@@ -105,9 +129,13 @@ class DualOperator:
             self._make_full()
             self.seconds_columns += time.perf_counter() - t0
             return int(cones.size)
-        B = self.C[rows]
-        B = B.toarray() if sp.issparse(B) else np.asarray(B)
-        Y = sla.solve_triangular(self.cf[0], B.T, trans="T", lower=False, check_finite=False)
+        B = self.Cp[rows]
+        B = np.asfortranarray((B.toarray() if sp.issparse(B) else np.asarray(B)).T)
+        if self.staircase:
+            first = np.argmax(B != 0, axis=0)             # the first nonzero row of each column
+            Y = staircase_solve(self.cf[0], B, first)
+        else:
+            Y = sla.solve_triangular(self.cf[0], B, trans="T", lower=False, check_finite=False)
         k, n0 = rows.size, self.nE
         n1 = n0 + k
         if n1 > self._G.shape[0]:
@@ -121,8 +149,11 @@ class DualOperator:
             self._G[off:off + Yb.shape[1], n0:n1] = X
             self._G[n0:n1, off:off + Yb.shape[1]] = X.T
             off += Yb.shape[1]
-        Gnn = sla.blas.dsyrk(1.0, Y, trans=1)           # upper triangle of Y^T Y
-        self._G[n0:n1, n0:n1] = np.triu(Gnn) + np.triu(Gnn, 1).T
+        if self.staircase:
+            self._G[n0:n1, n0:n1] = staircase_gram(Y, first)
+        else:
+            Gnn = sla.blas.dsyrk(1.0, Y, trans=1)       # upper triangle of Y^T Y
+            self._G[n0:n1, n0:n1] = np.triu(Gnn) + np.triu(Gnn, 1).T
         self.blocks.append(Y)
         self.pos[rows] = np.arange(n0, n1)
         self.rows = np.concatenate([self.rows, rows])
@@ -137,6 +168,64 @@ class DualOperator:
                 self.groups[d] = (cd, self.pos[self.idx.offsets[cd]][:, None] + np.arange(d))
         self.seconds_columns += time.perf_counter() - t0
         return int(cones.size)
+
+
+def first_touch_order(C):
+    """The order of C's columns by the first row that touches each (stable; unknowns no row
+    touches last), or None if that is the identity."""
+    Cc = sp.csc_matrix(C) if sp.issparse(C) else sp.csc_matrix(np.asarray(C) != 0)
+    Cc.eliminate_zeros()
+    n = Cc.shape[1]
+    nz = np.diff(Cc.indptr) > 0
+    first = np.full(n, Cc.shape[0], np.int64)
+    first[nz] = np.minimum.reduceat(Cc.indices, Cc.indptr[:-1][nz]) if nz.any() else first[nz]
+    perm = np.argsort(first, kind="stable")
+    return None if (perm == np.arange(n)).all() else perm
+
+
+def _tiles(n: int, tile: int):
+    return [(a, min(n, a + tile)) for a in range(0, n, tile)]
+
+
+def staircase_solve(U, B, first, tile: int = 512) -> np.ndarray:
+    """Y = U^-T B for the upper triangular U (n x n) and B (n, k) whose column c is zero above
+    row ``first[c]``: Y has the same zeros, and each tile of rows is solved (trsm) and applied
+    to the later tiles (gemm) only for the columns that have reached it."""
+    n, k = B.shape
+    order = np.argsort(first, kind="stable")
+    fs = first[order]
+    Y = np.array(B[:, order], order="F")
+    for a, b in _tiles(n, tile):
+        c = int(np.searchsorted(fs, b))                   # columns nonzero in rows a..b-1
+        if c == 0:
+            continue
+        Y[a:b, :c] = sla.solve_triangular(U[a:b, a:b], Y[a:b, :c], trans="T", lower=False,
+                                          check_finite=False)
+        if b < n:
+            Y[b:, :c] -= U[a:b, b:].T @ Y[a:b, :c]
+    out = np.empty_like(Y)
+    out[:, order] = Y
+    return out
+
+
+def staircase_gram(Y, first, block: int = 512) -> np.ndarray:
+    """Y^T Y (symmetric, k x k) for Y (n, k) whose column c is zero above row ``first[c]``:
+    by blocks of columns (sorted by ``first``), each against the earlier columns over the
+    rows from the block's first nonzero row on (gemm)."""
+    n, k = Y.shape
+    order = np.argsort(first, kind="stable")
+    fs = first[order]
+    Ys = np.asfortranarray(Y[:, order])
+    G = np.empty((k, k), order="F")
+    for q0, q1 in _tiles(k, block):
+        r0 = int(fs[q0])
+        G[:q1, q0:q1] = Ys[r0:, :q1].T @ Ys[r0:, q0:q1]
+    for q0, q1 in _tiles(k, block):                      # the lower triangle from the upper
+        D = G[q0:q1, q0:q1]
+        G[q0:q1, q0:q1] = np.triu(D) + np.triu(D, 1).T
+        G[q1:, q0:q1] = G[q0:q1, q1:].T
+    inv = np.argsort(order)
+    return G[np.ix_(inv, inv)]
 
 
 def largest_eigenvalue(G) -> float:
