@@ -383,3 +383,15 @@ def test_grid_structure_layouts():
     np.testing.assert_array_equal(s.points[1], [4.0, 5.0])
     with pytest.raises(ParameterError, match="layout"):
         grid_structure((3, 4), 2, layout="blocked")
+
+
+def test_nested_order_keeps_nodes_together_and_nests_the_halves():
+    from shellfriction.solvers.linear.base import grid_structure, nested_order
+    st = grid_structure((9, 5), 2)                       # component-major, 45 nodes x 2
+    order = nested_order(st.nodes, leaf=4)
+    assert np.array_equal(np.sort(order), np.arange(90))
+    nodes = st.nodes[order]
+    assert (nodes[0::2] == nodes[1::2]).all()           # a node's two unknowns together
+    x = nodes[::2, 0]
+    # first the left half (x < 4), then the right half, then the plane x = 4
+    assert (x[:20] < 4).all() and (x[20:40] > 4).all() and (x[40:] == 4).all()

@@ -60,6 +60,7 @@ from ..infra import progress
 from ..results.result import Result, SolverInfo
 from ..solvers.cone.problem import ConeProblem
 from ..solvers.cone.solve import solve_cone
+from ..solvers.linear.base import nested_order
 from ..solvers.linear.factorize import factorize, grid_structure
 from .scaling import normalised, rescale
 from .validity import check_result
@@ -242,11 +243,17 @@ def solve(case: Case, *, linear_solver: str | None = None, cone_backend: str = "
     t_asm = time.perf_counter() - t0
     backend = linear_solver or case.linear_solver
     progress.phase("factorisation", f"{S.K.shape[0]} unknowns, contact face {S.contact.size}")
-    F = factorize(S.K, backend, schur=S.contact, structure=S.structure())
+    structure = S.structure()
+    # in 3D the face unknowns in nested order (cheaper extend-adds of the multifrontal
+    # factorisation); S, g, w and the cone matrix's columns are in that order
+    order = nested_order(structure.nodes[S.contact]) if S.dim == 3 else np.arange(S.contact.size)
+    keep = S.contact[order]
+    F = factorize(S.K, backend, schur=keep, structure=structure)
     Schur = F.schur(copy=False)                     # read-only view: no m x m copy
     g = F.condensed_rhs(S.f)
     t_fact = time.perf_counter() - t0 - t_asm
-    prob = ConeProblem(Schur, g, S.C, S.dims)
+    C_keep = S.C[:, order].tocsr()
+    prob = ConeProblem(Schur, g, C_keep, S.dims)
     progress.phase("cone QP", f"{S.dims.size} friction cones")
     try:
         cr = solve_cone(prob, cone_backend)
@@ -255,14 +262,14 @@ def solve(case: Case, *, linear_solver: str | None = None, cone_backend: str = "
     t_cone = cr.timings.get("total", 0.0)
     # the bonded solution's face values are the cone backend's unconstrained minimiser
     # w_free = S^-1 g; both fields are recovered in one pass through the factorisation
-    w_bonded = cr.w_free if cr.w_free is not None else F.solve(S.f)[S.contact]
+    w_bonded = cr.w_free if cr.w_free is not None else F.solve(S.f)[keep]
     both = F.recover(np.column_stack([S.f, S.f]), np.column_stack([cr.w, w_bonded]))
     Ufree = np.ascontiguousarray(both[:, 0])
     U = S.expand(Ufree)
     Ubonded = S.expand(both[:, 1])
     # KKT on the full problem: K U - f - Cᵀ λ = 0 on the free DOFs
     react_free = np.zeros(S.free.size)
-    react_free[S.contact] = S.C.T @ cr.lam
+    react_free[keep] = C_keep.T @ cr.lam
     stat = S.K @ Ufree - S.f - react_free
     fscale = max(float(np.abs(S.f).max()), float(np.abs(react_free).max()), 1e-300)
     kkt = dict(cr.kkt)

@@ -17,7 +17,8 @@ import scipy.sparse as sp
 
 from ...errors import ParameterError
 
-__all__ = ["Factorization", "Structure", "grid_structure", "FactorizationBase", "InteriorSchur"]
+__all__ = ["Factorization", "Structure", "grid_structure", "nested_order", "FactorizationBase",
+           "InteriorSchur"]
 
 
 @runtime_checkable
@@ -76,6 +77,36 @@ def grid_structure(shape, n_components: int, dofs=None, *, layout: str = "compon
     nodes = np.stack(np.unravel_index(node, shape), axis=1)
     pts = None if points is None else np.asarray(points, float)[node]
     return Structure(nodes, comp, pts)
+
+
+def nested_order(nodes, leaf: int = 64) -> np.ndarray:
+    """An order of unknowns at the grid ``nodes`` ((k, d) integers) by geometric bisection:
+    the nodes of a box are split across its longest extent at its middle plane, and ordered
+    left half, right half (each recursively), then the plane; the unknowns of one node stay
+    together. Given as the order of a Schur complement's unknowns (``keep``) to the
+    multifrontal factorisation, whose nested dissection cuts the grid the same way, it makes
+    the part of the face that a front sees a few contiguous runs of the root (cheaper
+    extend-adds); it changes no number, only where it is stored."""
+    nodes = np.asarray(nodes, np.int64)
+    key = np.lexsort(nodes.T[::-1])                   # by node, raster order
+    cuts = []
+
+    def split(idx):
+        c = nodes[idx]
+        ext = c.max(axis=0) - c.min(axis=0)
+        if idx.size <= leaf or ext.max() < 2:
+            cuts.append(idx)
+            return
+        dim = int(np.argmax(ext))
+        mid = c[:, dim].min() + ext[dim] // 2
+        x = c[:, dim]
+        split(idx[x < mid])
+        split(idx[x > mid])
+        cuts.append(idx[x == mid])
+
+    if nodes.shape[0]:
+        split(key)
+    return np.concatenate(cuts) if cuts else np.zeros(0, np.int64)
 
 
 class FactorizationBase:
