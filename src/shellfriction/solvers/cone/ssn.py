@@ -65,6 +65,7 @@ import time
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
 
 from . import soc
 from .dual import DualOperator, largest_eigenvalue
@@ -106,8 +107,9 @@ def _newton_direction(op, lamE, zE, gamma):
     (d, R_local, n_active_cones, size of the reduced system).
 
     The rows of the active cones are gathered group by group (one dimension at a time), the
-    Gram block G_AA is rotated into the eigenbases of D (dense einsum per cone block) and the
-    reduced SPD system on the directions with ev > 0 is solved by Cholesky."""
+    Gram block G_AA is rotated into the eigenbases of D on the directions with ev > 0 only
+    (products with the sparse block-diagonal Q_+) and the reduced SPD system is solved by
+    Cholesky."""
     nE = op.nE
     V = lamE - gamma * zE
     R = np.zeros(nE)
@@ -131,26 +133,28 @@ def _newton_direction(op, lamE, zE, gamma):
         return d0, R, n_act, 0
     rows = np.concatenate([L.ravel() for L, _, _, _ in parts])
     Gd0 = op.G @ d0 if np.any(d0) else np.zeros(nE)
-    Gs = op.G[np.ix_(rows, rows)]
     g = Gd0[rows]
-    for _ in range(2):                           # Q^T G Q = (Q^T (Q^T G)^T)^T, G symmetric
-        a = 0
-        for L, Q, _, _ in parts:
-            k, d = L.shape
-            b = a + k * d
-            Gs[a:b] = np.einsum("kji,kjc->kic", Q, Gs[a:b].reshape(k, d, -1)).reshape(k * d, -1)
-            a = b
-        Gs = np.ascontiguousarray(Gs.T)
+    # Q (block diagonal, a cone's d x d block at its rows' positions in `rows`) as a sparse
+    # matrix; its columns with ev > 0 rotate G_AA into the reduced matrix, Q_+^T G_AA Q_+
+    ri, ci, qv = [], [], []
     a = 0
     for L, Q, _, _ in parts:
         k, d = L.shape
-        b = a + k * d
-        g[a:b] = np.einsum("kji,kj->ki", Q, g[a:b].reshape(k, d)).ravel()
-        a = b
+        pos = a + np.arange(k * d).reshape(k, d)
+        ri.append(np.broadcast_to(pos[:, :, None], (k, d, d)).ravel())
+        ci.append(np.broadcast_to(pos[:, None, :], (k, d, d)).ravel())
+        qv.append(Q.ravel())
+        g[a:a + k * d] = np.einsum("kji,kj->ki", Q, g[a:a + k * d].reshape(k, d)).ravel()
+        a += k * d
     ev = np.concatenate([e.ravel() for _, _, e, _ in parts])
     Rt = np.concatenate([r.ravel() for _, _, _, r in parts])
     plus = np.flatnonzero(ev > 0.0)
-    H = gamma * Gs[np.ix_(plus, plus)]
+    QpT = sp.csc_matrix((np.concatenate(qv), (np.concatenate(ri), np.concatenate(ci))),
+                        shape=(rows.size, rows.size))[:, plus].T.tocsr()
+    X = QpT @ op.G[np.ix_(rows, rows)]                       # Q_+^T G_AA
+    H = QpT @ np.ascontiguousarray(X.T)
+    del X
+    H *= gamma
     H[np.diag_indices(plus.size)] += (1.0 - ev[plus]) / ev[plus]
     rhs = -Rt[plus] / ev[plus] - gamma * g[plus]
     y = np.zeros(rows.size)
