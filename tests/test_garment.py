@@ -163,7 +163,7 @@ def test_strain_beyond_ten_percent_warns_in_one_line(model, who):
 
 
 def test_negative_pressure_warns_outside_the_loaded_ends():
-    from shellfriction.models.garment_checks import check_garment_result
+    from shellfriction.models.validity import check_result
     from shellfriction.models.model_a import foundation_grid
 
     c = Case(**RING, N2=16, N3=5, prestretch=0.05)
@@ -171,12 +171,12 @@ def test_negative_pressure_warns_outside_the_loaded_ends():
     assert r.warnings == []
     r.contact["pressure"][3] = -0.5
     with pytest.warns(UserWarning, match="negative at 1 of 16 contact nodes"):
-        check_garment_result(c, r, foundation_grid(c))
+        check_result(c, r, foundation_grid(c))
     o = Case(N2=21, N3=7, prestretch=0.02)                   # open: its ends are left out
     ro = solve(o, model="shell")
     ro.warnings.clear()
     ro.contact["pressure"][[0, -1]] = -1.0
-    check_garment_result(o, ro, foundation_grid(o))
+    check_result(o, ro, foundation_grid(o))
     assert not any("negative" in w for w in ro.warnings)
 
 

@@ -138,18 +138,37 @@ def test_a_warning_reaches_the_terminal_and_the_files(tmp_path, capsys):
     assert rc == 0 and err == ""
 
 
-def test_max_strain_is_exact_on_a_uniform_strain():
-    """The strain check's gradient: exact on a linear displacement over a curved grid."""
-    rng = np.random.default_rng(3)
-    for d in (2, 3):
-        axes = np.meshgrid(*[np.linspace(0.5, 1.5, 5 + k) for k in range(d)], indexing="ij")
-        X = np.stack([a + 0.2 * np.sin(a * (k + 1)) for k, a in enumerate(axes)])
-        E = rng.normal(size=(d, d)) * 1e-2
-        U = np.einsum("ij,j...->i...", E, X)
-        exact = np.abs(np.linalg.eigvalsh(0.5 * (E + E.T))).max()
-        assert validity.max_strain(X, U) == pytest.approx(exact, rel=1e-10)
-    assert validity.max_strain(X, 0 * U) == 0.0
+def test_the_field_strain_is_the_uniform_strain_it_was_given_at_second_order():
+    """The strain check's field strain (fem.strain: covariant derivatives by second-order
+    differences, principal values of the mixed tensor) on a uniform Cartesian strain U = E X
+    written in the chart's contravariant components, over the paper's curved foundation and a
+    3D limb: the largest principal value converges to max |eig(sym E)| at second order (measured:
+    2D 1.4e-2, 2.8e-3, 5.9e-4; 3D 0.39, 0.11, 0.030 on 9, 17, 33 nodes across; the 3D error
+    sits at the limb's corners, where the differences are one-sided in three directions)."""
+    from shellfriction.fem.strain import mixed_strain, principal_max
+    from shellfriction.models.model_a import foundation_grid
 
+    rng = np.random.default_rng(3)
+    for base, finest in ((Case(), 1e-3),
+                         (Case(dim=3, surface="limb", a_end=1.6, b_end=2.0, bulge=0.1, N1=5),
+                          0.04)):
+        d = base.dim
+        E = rng.normal(size=(d, d)) * 1e-2
+        exact = np.abs(np.linalg.eigvalsh(0.5 * (E + E.T))).max()
+        errs, hs = [], []
+        for n in (9, 17, 33):
+            case = base.replace(N2=2 * n - 1, N3=n, **({"N1": n} if d == 3 else {}))
+            grid, chart = foundation_grid(case), case.chart()
+            G = chart.on_tensor_grid(grid.axes)
+            X = G.X.reshape(d, -1)
+            U = E @ X
+            ginv, gb = G.ginv.reshape(d, d, -1), G.base.reshape(d, d, -1)
+            u = np.einsum("kln,cln,cn->kn", ginv, gb, U)        # u^k = g^k · U
+            eps = principal_max(mixed_strain(grid, chart, u.reshape((d,) + grid.shape)))
+            errs.append(abs(float(np.max(eps)) - exact) / exact)
+            hs.append(grid.spacing[-1])
+        assert errs[-1] < finest
+        assert np.log(errs[-2] / errs[-1]) / np.log(hs[-2] / hs[-1]) > 1.8
 
 def test_the_shear_lag_length_of_the_paper_case():
     """ell = sqrt(Lambda h L / mu_bar) with Lambda = E/(1 - nu^2) while L < Lambda h/mu_bar."""

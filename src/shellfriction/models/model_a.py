@@ -49,7 +49,6 @@ import scipy.sparse as sp
 
 from ..config.case import Case, check_case
 from ..config.garment import layer_coords, layer_materials
-from .garment_checks import check_garment_result
 from ..contact.friction import DisplacementCone
 from ..contact.loads import face_arrays, load_summary, shell_loads
 from ..errors import ConvergenceError
@@ -285,8 +284,7 @@ def _solve(case: Case, linear_solver: str | None, cone_backend: str) -> Result:
     progress.finish(f"converged ({cr.iterations} QP iterations)")
     res = rescale(_result(case, S, U, Ubonded, cr, react_free, info), original, scales)
     res.extra["loads"] = load_summary(res.contact, closed=original.wrap == "closed")
-    check_result(original, res)
-    check_garment_result(original, res, S.body.grid)
+    check_result(original, res, S.body.grid)
     return res
 
 

@@ -9,8 +9,10 @@ The checks and their thresholds (module constants; the README's "Warnings and wh
   in tension; Model A's cone forces u³ ≤ 0 wherever friction acts, so a compressed shell is
   pushed into the foundation instead of buckling, and Model B's interface then carries a tensile
   (negative) contact pressure where the body lifts off.
-* :func:`strain`: the largest principal strain of the foundation (and Model B's body), from the
-  computed displacement field, above :data:`STRAIN_MAX` (10 %): beyond linear elasticity.
+* the checks on the fields (:mod:`shellfriction.models.field_checks`): the largest principal
+  strain of the bodies, the thin body's from its relaxed state, above 10 % (beyond linear
+  elasticity), a negative interface pressure on a garment, and q2p1 under Model A's
+  distributed shell load.
 * :func:`displacement`: the largest displacement above :data:`DISPLACEMENT_RATIO` times the
   depth L (the foundation map keeps L below every radius of curvature of the contact surface):
   the linearised geometry (one chart for the deformed and the undeformed body) no longer holds.
@@ -38,14 +40,14 @@ import numpy as np
 
 from ..config.case import INT_RANGES, Case, check_case
 from ..contact.capstan import bound_text, capstan, exceeds_bound, ratio_text
+from ..fem.grid import StructuredGrid
 from ..results.result import Result
+from .field_checks import field_checks
 
-__all__ = ["check_result", "STRAIN_MAX", "DISPLACEMENT_RATIO", "EPS_RATIO",
-           "SHEAR_LAG_RATIO", "compression", "strain", "displacement", "regularisation",
-           "shear_lag", "capstan_a", "tension_nodes", "max_strain", "shear_lag_length"]
+__all__ = ["check_result", "DISPLACEMENT_RATIO", "EPS_RATIO",
+           "SHEAR_LAG_RATIO", "compression", "displacement", "regularisation",
+           "shear_lag", "capstan_a", "tension_nodes", "shear_lag_length"]
 
-#: the largest principal strain that linear elasticity is trusted with
-STRAIN_MAX = 0.1
 #: the largest displacement, over the depth L (below every radius), of a linearised geometry
 DISPLACEMENT_RATIO = 0.1
 #: Kikuchi–Oden: epsilon over the largest interface displacement from which the spring dominates
@@ -55,7 +57,7 @@ SHEAR_LAG_RATIO = 2.0
 N2_MAX = INT_RANGES["N2"][1]
 
 
-def check_result(case: Case, result: Result) -> list[str]:
+def check_result(case: Case, result: Result, grid: StructuredGrid) -> list[str]:
     """Run every check on a converged result and record what each finds.
 
     Parameters
@@ -64,6 +66,8 @@ def check_result(case: Case, result: Result) -> list[str]:
         The case solved (SI units).
     result : Result
         Its result (SI units); each finding is recorded with ``result.warn``.
+    grid : StructuredGrid
+        The foundation's grid (for the checks on the fields).
 
     Returns
     -------
@@ -72,8 +76,8 @@ def check_result(case: Case, result: Result) -> list[str]:
     """
     check_case(case)
     found = []
-    for check in CHECKS:
-        message = check(case, result)
+    messages = [check(case, result) for check in CHECKS] + field_checks(case, result, grid)
+    for message in messages:
         if message:
             result.warn(message)
             found.append(message)
@@ -111,31 +115,6 @@ def compression(case: Case, result: Result) -> str | None:
         why = ("Model B's interface then carries a tensile contact pressure where the body "
                f"lifts off ({int(np.sum(lam < 0))} of {lam.size} nodes here)")
     return f"compressive end load {what}: the models are written for a thin body in tension; {why}"
-
-
-def strain(case: Case, result: Result) -> str | None:
-    """The largest principal strain above :data:`STRAIN_MAX`.
-
-    Parameters
-    ----------
-    case : Case
-        The case solved (SI units).
-    result : Result
-        Its converged result.
-
-    Returns
-    -------
-    str or None
-        The warning's one line, or None.
-    """
-    parts = [("foundation", max_strain(result.X, result.U_cart))]
-    if result.body is not None:
-        parts.append(("overlying body", max_strain(result.body["X"], result.body["U_cart"])))
-    where, eps = max(parts, key=lambda p: p[1])
-    if not eps > STRAIN_MAX:
-        return None
-    return (f"strain {eps:.3g} in the {where} exceeds {STRAIN_MAX:g}: beyond linear elasticity, "
-            "the result does not describe the body (lower the loads or stiffen the bodies)")
 
 
 def displacement(case: Case, result: Result) -> str | None:
@@ -279,7 +258,7 @@ def tension_nodes(case: Case, result: Result) -> str | None:
 
 
 #: the checks :func:`check_result` runs, in order (a flat list: add a function here)
-CHECKS = [compression, strain, displacement, regularisation, shear_lag, capstan_a,
+CHECKS = [compression, displacement, regularisation, shear_lag, capstan_a,
           tension_nodes]
 
 
@@ -293,44 +272,6 @@ def _magnitude(U) -> float:
     """The largest node displacement |U| of a (d, *grid) Cartesian field."""
     U = np.asarray(U, float)
     return float(np.sqrt(np.max(np.sum(U * U, axis=0)))) if U.size else 0.0
-
-
-def max_strain(X, U) -> float:
-    """The largest absolute principal strain of the small-strain tensor sym(∇U) at the nodes.
-
-    Parameters
-    ----------
-    X : array (d, *grid)
-        The node positions (m) of a structured grid.
-    U : array (d, *grid)
-        The Cartesian displacement (m) at the nodes.
-
-    Returns
-    -------
-    float
-        max over the nodes of max |eigenvalue| of ½(∇U + ∇Uᵀ), ∇U = (∂U/∂ξ)(∂X/∂ξ)⁻¹ with
-        one-sided / central differences along the grid directions ξ.
-    """
-    X, U = np.asarray(X, float), np.asarray(U, float)
-    d = X.shape[0]
-    if U.size == 0 or not np.any(U):
-        return 0.0
-    axes = tuple(range(1, d + 1))
-    J = np.stack(np.gradient(X, axis=axes), axis=1)          # (d, d, *grid): dX_i/dξ_k
-    G = np.stack(np.gradient(U, axis=axes), axis=1)
-    J = np.moveaxis(J, (0, 1), (-2, -1))
-    G = np.moveaxis(G, (0, 1), (-2, -1))
-    Jt, Gt = np.swapaxes(J, -1, -2), np.swapaxes(G, -1, -2)
-    with np.errstate(all="ignore"):
-        try:
-            grad_t = np.linalg.solve(Jt, Gt)                 # (∇U)ᵀ = J⁻ᵀ Gᵀ
-        except np.linalg.LinAlgError:        # a degenerate node (a pole of a formula chart)
-            grad_t = np.linalg.pinv(Jt) @ Gt
-    grad = np.swapaxes(grad_t, -1, -2)                       # ∇U = G J⁻¹
-    eps = 0.5 * (grad + np.swapaxes(grad, -1, -2))
-    eps[~np.isfinite(eps)] = 0.0
-    ev = np.linalg.eigvalsh(eps)
-    return float(np.max(np.abs(ev), initial=0.0))
 
 
 def shear_lag_length(case: Case) -> float:

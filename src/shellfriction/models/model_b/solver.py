@@ -52,7 +52,6 @@ from ...fem.grid import StructuredGrid
 from ...infra import progress
 from ...results.result import Result
 from ...solvers.threads import blas_limit
-from ..garment_checks import check_garment_result
 from ..model_a import fixed_dofs, foundation_body, foundation_grid, foundation_grid_uniform
 from ..scaling import normalised, rescale
 from ..validity import check_result
@@ -243,8 +242,7 @@ def solve(case: "Case", *, friction_law: str | None = None, linear_solver: str |
         raise
     res = rescale(res, original, scales)
     res.extra["loads"] = load_summary(res.contact, closed=original.wrap == "closed")
-    check_result(original, res)
-    check_garment_result(original, res, foundation_grid(original))
+    check_result(original, res, foundation_grid(original))
     return res
 
 

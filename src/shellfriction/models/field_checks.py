@@ -1,8 +1,9 @@
-"""The validity warnings of a garment's result (one line each, recorded by
-:meth:`~shellfriction.results.result.Result.warn`): linear elasticity holds for small strains,
-and a fabric can only press on the skin.
+"""The validity checks that read a result's fields on the foundation's grid (part of
+:func:`shellfriction.models.validity.check_result`, which records each finding as one line):
+linear elasticity holds for small strains, and a fabric can only press on the skin.
 
-* the largest principal strain of either body above :data:`STRAIN_LIMIT` (10 %): the
+* the largest principal strain of the bodies above :data:`STRAIN_LIMIT` (10 %; one line, the
+  worst body): the
   foundation's, and the thin body's measured from its relaxed state (Model A: the shell's
   membrane strain, the tangential strain of the contact surface less the prestretch's
   eigenstrain; Model B: the body's strain less its eigenstrain), from second-order
@@ -46,9 +47,9 @@ def _where(result, flat: int, shape) -> str:
     return out
 
 
-def _strain_warning(result, what: str, eps: np.ndarray, shape) -> None:
-    """Warn if the largest of ``eps`` (per node of a grid of ``shape``, x² its axis dim - 2)
-    exceeds the limit, leaving out an open arc's loaded ends (whose traction is singular)."""
+def _largest_strain(result, what: str, eps: np.ndarray, shape) -> tuple[float, str]:
+    """(the largest of ``eps`` per node of a grid of ``shape``, x² its axis dim - 2, leaving out
+    an open arc's loaded ends, whose traction is singular; a phrase naming the body and where)."""
     eps = np.array(eps, float).reshape(shape)
     if result.parameters.get("wrap") != "closed":
         ends = [slice(None)] * len(shape)
@@ -57,35 +58,38 @@ def _strain_warning(result, what: str, eps: np.ndarray, shape) -> None:
             eps[tuple(ends)] = 0.0
     eps = eps.ravel()
     k = int(np.argmax(eps))
-    if eps[k] > STRAIN_LIMIT:
-        result.warn(f"the largest strain of {what} is {100 * eps[k]:.3g} % at "
-                    f"{_where(result, k, shape)} (above {100 * STRAIN_LIMIT:g} %): linear "
-                    "elasticity is out of its range there")
+    return float(eps[k]), f"{what} is {100 * eps[k]:.3g} % at {_where(result, k, shape)}"
 
 
-def check_garment_result(case, result, grid: StructuredGrid) -> None:
-    """Warn where a result lies outside the range of the models (see the module docstring).
+def field_checks(case, result, grid: StructuredGrid) -> list[str]:
+    """The findings of the field checks on a result (see the module docstring), one line each.
 
     Parameters
     ----------
     case : Case
         The case in SI units.
     result : Result
-        Its result (either model, SI units); warned through :meth:`Result.warn`.
+        Its result (either model, SI units).
     grid : StructuredGrid
         The foundation's grid.
+
+    Returns
+    -------
+    list of str
+        The warnings (recorded by the caller, :func:`shellfriction.models.validity.check_result`).
     """
     chart = case.chart()
     EF = mixed_strain(grid, chart, result.u)
-    _strain_warning(result, "the foundation", principal_max(EF), grid.shape)
+    strains = [_largest_strain(result, "the foundation", principal_max(EF), grid.shape)]
+    found = []
     m = grid.dim - 1
     fshape = grid.shape[:-1]
     if result.model == "shell":
         if case.element_of() == "q2p1" and (case.prestretched or case.f0_3 != 0.0):
-            result.warn("element q2p1 under Model A's distributed shell load (prestretch or "
-                        "f0_3): the shell's nodal quadrature against q2p1's Simpson face "
-                        "weights leaves an even-odd oscillation along x2 (on a closed ring 74 % "
-                        "of the pressure on any grid); choose element = q1p0m or auto")
+            found.append("element q2p1 under Model A's distributed shell load (prestretch or "
+                         "f0_3): the shell's nodal quadrature against q2p1's Simpson face "
+                         "weights leaves an even-odd oscillation along x2 (on a closed ring 74 % "
+                         "of the pressure on any grid); choose element = q1p0m or auto")
         top = grid.face("top")
         e0 = _eigenstrain(case, top.grid.points()[0] if m == 2 else None, top.nodes.size)
         Et = EF[:m, :m][:, :, top.nodes]
@@ -93,8 +97,8 @@ def check_garment_result(case, result, grid: StructuredGrid) -> None:
             gm = chart.surface_chart.at(top.grid.points()).a
             Et = Et.copy()
             Et[m - 1] -= e0 * gm[m - 1] / gm[m - 1, m - 1]
-        _strain_warning(result, "the shell (its membrane strain from the relaxed state)",
-                        principal_max(Et), fshape)
+        strains.append(_largest_strain(result, "the shell (its membrane strain from the "
+                                       "relaxed state)", principal_max(Et), fshape))
     elif result.body is not None:
         gB = StructuredGrid(grid.shape[:-1] + (len(result.body["x3"]),),
                             grid.lower[:-1] + (0.0,), grid.upper[:-1] + (case.h,), grid.names,
@@ -103,8 +107,15 @@ def check_garment_result(case, result, grid: StructuredGrid) -> None:
         e0 = _eigenstrain(case, pts[0] if m == 2 else None, pts.shape[1])
         eB = principal_max(mixed_strain(gB, chart, result.body["v"], e0))
         eB = eB.reshape(gB.shape).max(axis=-1).ravel()
-        _strain_warning(result, "the overlying body (from its relaxed state)", eB, fshape)
-    _pressure_warning(case, result)
+        strains.append(_largest_strain(result, "the overlying body (from its relaxed state)",
+                                       eB, fshape))
+    eps, where = max(strains, key=lambda s: s[0])
+    if eps > STRAIN_LIMIT:
+        found.append(f"the largest strain of {where} (above {100 * STRAIN_LIMIT:g} %): beyond "
+                     "linear elasticity, the result does not describe the bodies there (lower "
+                     "the loads or stiffen the bodies)")
+    pressure = _negative_pressure(case, result)
+    return found + ([pressure] if pressure else [])
 
 
 def _eigenstrain(case, x1, n):
@@ -114,9 +125,9 @@ def _eigenstrain(case, x1, n):
     return np.broadcast_to(case.hoop_eigenstrain(0.0 if x1 is None else x1), (n,))
 
 
-def _pressure_warning(case, result) -> None:
+def _negative_pressure(case, result) -> str | None:
     if not (case.wrap == "closed" or case.prestretched):
-        return
+        return None
     p = np.asarray(result.contact["pressure"], float)
     inner = np.ones(p.shape, bool)
     if case.wrap != "closed":                         # the loaded ends of an open arc
@@ -124,8 +135,8 @@ def _pressure_warning(case, result) -> None:
     scale = max(float(np.max(np.abs(p))) if p.size else 0.0, scales_of(case).load)
     neg = inner & (p < -PRESSURE_ROUNDING * scale)
     if not neg.any():
-        return
+        return None
     k = int(np.argmin(np.where(neg, p, np.inf)))
-    result.warn(f"the interface pressure is negative at {int(neg.sum())} of {p.size} contact "
-                f"nodes (down to {p.flat[k]:.4g} Pa at {_where(result, k, p.shape)}): the thin "
-                "body pulls on the foundation there and is held on only by friction or glue")
+    return (f"the interface pressure is negative at {int(neg.sum())} of {p.size} contact "
+            f"nodes (down to {p.flat[k]:.4g} Pa at {_where(result, k, p.shape)}): the thin "
+            "body pulls on the foundation there and is held on only by friction or glue")
