@@ -49,7 +49,6 @@ import scipy.sparse as sp
 
 from ..config.case import Case, check_case
 from ..config.garment import layer_coords, layer_materials
-from .garment_checks import check_garment_result
 from ..contact.friction import DisplacementCone
 from ..contact.loads import face_arrays, load_summary, shell_loads
 from ..errors import ConvergenceError
@@ -62,6 +61,7 @@ from ..solvers.cone.problem import ConeProblem
 from ..solvers.cone.solve import solve_cone
 from ..solvers.linear.base import nested_order
 from ..solvers.linear.factorize import factorize, grid_structure
+from ..solvers.threads import blas_limit
 from .scaling import normalised, rescale
 from .validity import check_result
 
@@ -234,6 +234,12 @@ def solve(case: Case, *, linear_solver: str | None = None, cone_backend: str = "
         :func:`~shellfriction.models.validity.check_result`. Raises ConvergenceError if the
         cone solver fails.
     """
+    with blas_limit():
+        return _solve(case, linear_solver, cone_backend)
+
+
+def _solve(case: Case, linear_solver: str | None, cone_backend: str) -> Result:
+    """The solve of :func:`solve`, inside its BLAS limit."""
     t0 = time.perf_counter()
     original = check_case(case)
     progress.start("Model A (shell)", "x".join(map(str, foundation_grid(case).shape)))
@@ -285,8 +291,7 @@ def solve(case: Case, *, linear_solver: str | None = None, cone_backend: str = "
     progress.finish(f"converged ({cr.iterations} QP iterations)")
     res = rescale(_result(case, S, U, Ubonded, cr, react_free, info), original, scales)
     res.extra["loads"] = load_summary(res.contact, closed=original.wrap == "closed")
-    check_result(original, res)
-    check_garment_result(original, res, S.body.grid)
+    check_result(original, res, S.body.grid)
     return res
 
 

@@ -51,7 +51,7 @@ from ...fem.elasticity import ElasticBody, lame
 from ...fem.grid import StructuredGrid
 from ...infra import progress
 from ...results.result import Result
-from ..garment_checks import check_garment_result
+from ...solvers.threads import blas_limit
 from ..model_a import fixed_dofs, foundation_body, foundation_grid, foundation_grid_uniform
 from ..scaling import normalised, rescale
 from ..validity import check_result
@@ -234,15 +234,15 @@ def solve(case: "Case", *, friction_law: str | None = None, linear_solver: str |
     original = case
     case, scales = normalised(case)
     try:
-        res = _solve(case, law, linear_solver, tol)
+        with blas_limit():
+            res = _solve(case, law, linear_solver, tol)
     except ConvergenceError as exc:
         if exc.result is not None:
             rescale(exc.result, original, scales)
         raise
     res = rescale(res, original, scales)
     res.extra["loads"] = load_summary(res.contact, closed=original.wrap == "closed")
-    check_result(original, res)
-    check_garment_result(original, res, foundation_grid(original))
+    check_result(original, res, foundation_grid(original))
     return res
 
 
