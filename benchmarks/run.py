@@ -294,7 +294,7 @@ def measure_3d(size: str, repeat: int, with_superlu: bool, single_above: float,
 
 def part_3d(ns) -> list:
     sizes = (QUICK_SIZES_3D if ns.quick else ns.sizes3d).split(",")
-    print(f"\n## 3D Model A against one SuperLU factorisation (same node counts, same process)")
+    print("\n## 3D Model A against one SuperLU factorisation (same node counts, same process)")
     print(machine_line())
     print("A = shellfriction.solve(Case(dim=3, N1, N2, N3), model='shell'), wall time of the "
           "whole call; its split: assembly | factorisation + Schur complement + condensed rhs | "

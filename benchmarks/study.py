@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import math
 import os
 import subprocess
 import sys
@@ -193,8 +192,8 @@ def run_study(grid: str = CONVERGED_GRID, workers: int = 2, serial_values: int |
 
 def _report(rep, say, workers, n, n_ser, serial_all):
     s, pl, d, c = rep["serial"], rep["pool"], rep.get("dask"), rep.get("cli")
-    say(f"| run | cases | ok | wall s | sum of case s | speed-up vs serial | efficiency | "
-        f"efficiency vs own case s | load (start) | load (end) |")
+    say("| run | cases | ok | wall s | sum of case s | speed-up vs serial | efficiency | "
+        "efficiency vs own case s | load (start) | load (end) |")
     say("|---|---|---|---|---|---|---|---|---|---|")
     sub = "" if n_ser == n else f" (subset: first values, {n_ser} of {n} cases)"
     say(f"| serial (workers=1){sub} | {s['n']} | {s['n_ok']} | {s['wall']:.1f} | "

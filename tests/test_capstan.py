@@ -176,7 +176,7 @@ def test_socqp_axis_elimination_takes_the_same_steps():
     the full matrix, here for a dense coupling of mixed cones and free variables."""
     rng = np.random.default_rng(3)
     dims = [2, 3, 2, 3, 2]
-    m, n = sum(dims), sum(dims) + 3
+    n = sum(dims) + 3
     tails = np.setdiff1d(np.arange(n), np.cumsum([0] + dims[:-1]))
     B = rng.standard_normal((tails.size, tails.size))
     P = np.zeros((n, n))

@@ -8,7 +8,6 @@ import os
 import subprocess
 import sys
 
-import pytest
 
 #: modules the --help path must not load (each costs more than the start-up budget allows)
 HEAVY = ("scipy.linalg", "scipy.sparse.linalg", "scipy.spatial", "scipy.interpolate",

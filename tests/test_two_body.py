@@ -31,8 +31,8 @@ def physical_state(S, res):
 def stage_histories(res):
     out, k = [], 0
     hist = res.solver.residual_history
-    for st in res.extra["stages"]:
-        n = st["iterations"] + 1
+    for stage in res.extra["stages"]:
+        n = stage["iterations"] + 1
         out.append(hist[k:k + n])
         k += n
     assert k == len(hist)
@@ -121,8 +121,8 @@ def test_newton_converges_quadratically():
     res = oracle.solve(c, start="zero")
     assert res.solver.status == "converged"
     checked = 0
-    for st, h in zip(res.extra["stages"], stage_histories(res)):
-        if st["converged"] and len(h) >= 3 and h[-2] < 1e-2:
+    for stage, h in zip(res.extra["stages"], stage_histories(res)):
+        if stage["converged"] and len(h) >= 3 and h[-2] < 1e-2:
             # the last step squares the residual (up to a modest constant)
             assert h[-1] <= 10.0 * h[-2] ** 2 + 1e-13, h
             checked += 1

@@ -7,10 +7,11 @@ DOFs, m the contact DOFs (2D: m = 2 N2; 3D: m = 3 N1 N2) and N3b = N3_body:
 
 * ``assembly``: the element kernels of :class:`~shellfriction.fem.elasticity.ElasticBody` (Gauss
   point strain operators, constitutive tensors, element matrices, COO triplets) and the
-  assembled sparse matrices: ``C_ASSEMBLY`` bytes per grid cell, measured by assemble-only runs
-  in 2D (801 x 161: Model A 3000 B, Model B 4050 B per cell, foundation and body cells
-  together). In 3D it is fitted (31.9 kB per cell; the assemble-only peak, 64 kB per cell, is
-  transient and freed before the factorisation).
+  assembled sparse matrices: ``C_ASSEMBLY`` bytes per grid cell (fitted; 2D: Model A 2.8 kB,
+  Model B 3.1 kB per cell, foundation and body cells together; 3D 22 kB per cell, the
+  assemble-only peak being transient and freed before the factorisation). In 2D the factor
+  fill's coefficient is held at an earlier fit: over the calibration grids n log2 n and the
+  cells grow alike and the measurements cannot tell them apart.
 * ``sparse factor fill``: the factor of the nested-dissection ordered stiffness, fill ~ n log2 n
   in 2D and ~ n^(4/3) in 3D: ``C_FILL`` times that (fitted; Model B: both bodies).
 * ``dense Schur/condensed matrices``: the contact face makes dense m x m blocks: the root front
@@ -25,8 +26,9 @@ DOFs, m the contact DOFs (2D: m = 2 N2; 3D: m = 3 N1 N2) and N3b = N3_body:
 plus ``BASELINE`` (the interpreter with numpy, scipy and the package imported, measured),
 which :func:`check_memory` does not count against the available memory (it is in use already).
 The coefficients are fitted to the peak RSS of a fresh process per case solved with the default
-options; the estimate is within a factor 2 of the measurement on every calibration grid (the
-table and how it was measured: ``benchmarks/memory_calibration.txt``), and
+options (``benchmarks/memory_calibration.py``; its table: ``benchmarks/memory_calibration.txt``):
+the estimate is 0.92–1.07 of the measurement on the 2D calibration grids and 0.93–1.08 in 3D
+(9 x 21 x 7 to 33 x 129 x 33 for Model A, to 21 x 81 x 21 x 5 for Model B), and
 ``tests/test_resources.py`` re-measures the cheap grids, so a change of the solvers' memory
 beyond that shows up there. Not modelled: other linear solvers and Model A's non-default cone backends.
 
@@ -54,15 +56,16 @@ MiB = 2**20
 
 #: interpreter, numpy, scipy and shellfriction imported (measured RSS)
 BASELINE = 61 * MiB
-#: bytes per grid cell of the assembly, by (model, dim): measured by assemble-only runs in 2D
-#: (801 x 161), fitted in 3D (see the module docstring)
-C_ASSEMBLY = {("shell", 2): 3000.0, ("two-body", 2): 4050.0, ("shell", 3): 31944.0}
+#: bytes per grid cell of the assembly, by (model, dim), fitted (see the module docstring)
+C_ASSEMBLY = {("shell", 2): 2795.0, ("two-body", 2): 3141.0, ("shell", 3): 21984.0}
 #: bytes per n log2 n (2D) or n^(4/3) (3D) of the sparse factors, by (model, dim) (fitted)
-C_FILL = {("shell", 2): 85.63, ("two-body", 2): 58.15, ("shell", 3): 314.0}
+C_FILL = {("shell", 2): 85.63, ("two-body", 2): 58.15, ("shell", 3): 84.87}
 #: dense float64 copies of the contact block, by (model, dim) (fitted): m x m, m the contact
 #: DOFs, for Model A; for Model B the same number of 2N2 x 2N2 (Schur) and 3N2 x 3N2 (Newton)
-#: copies (they scale alike, the measurements cannot tell them apart)
-C_DENSE = {("shell", 2): 7.883, ("two-body", 2): 4.716, ("shell", 3): 4.274}
+#: copies (they scale alike, the measurements cannot tell them apart); 3D Model B: the fraction
+#: of its counted dense arrays (see :func:`_two_body_3d`) held at the peak
+C_DENSE = {("shell", 2): 6.723, ("two-body", 2): 1.642, ("shell", 3): 5.051,
+           ("two-body", 3): 0.890}
 #: bytes per node of the fields kept in the Result (counted: 6 float64 fields of d components
 #: in d dimensions, 48 d bytes)
 C_FIELDS = 48.0
@@ -248,7 +251,8 @@ def _two_body_3d(case: Case) -> MemoryEstimate:
     nN = q normal DOFs): S_F and S_B (the factorisations' root fronts, 2 m²), the elimination
     of u (the Cholesky factor of S_F + S_B, m², L⁻¹ S_B[:, T] and L⁻¹ S_B[:, N], m (nW + nN),
     the slip stiffness nW² and Λ_w nN nW) and the Newton step (its dense system, the LU's
-    copy and one temporary of its size: nW unknowns with Kikuchi-Oden, 2 nW with Coulomb)."""
+    copy and one temporary of its size: nW unknowns with Kikuchi-Oden, 2 nW with Coulomb),
+    times the fraction of them held at once at the peak (``C_DENSE``, fitted)."""
     N1, N2, N3, N3b = case.N1, case.N2, case.N3, case.N3_body
     cells = (N1 - 1) * (N2 - 1) * ((N3 - 1) + (N3b - 1))
     nF = 3 * N1 * N2 * (N3 - 1)
@@ -256,12 +260,12 @@ def _two_body_3d(case: Case) -> MemoryEstimate:
     q = N1 * N2
     m, nW, nN = 3 * q, 2 * q, q
     step = (2 if case.friction_law == "coulomb" else 1) * nW
-    kA = ("shell", 3)
+    kA, kB = ("shell", 3), ("two-body", 3)
     items = {"assembly": C_ASSEMBLY[kA] * cells,
              "sparse factor fill": C_FILL[kA] * (nF ** (4.0 / 3.0) + nB ** (4.0 / 3.0)),
-             "dense Schur/condensed matrices": 8.0 * (3 * m * m + m * (nW + nN) + nW * nW
-                                                      + nN * nW),
-             "dense Newton Jacobian": 8.0 * 3 * step * step,
+             "dense Schur/condensed matrices": C_DENSE[kB] * 8.0 * (3 * m * m + m * (nW + nN)
+                                                                + nW * nW + nN * nW),
+             "dense Newton Jacobian": C_DENSE[kB] * 8.0 * 3 * step * step,
              "fields/results": 3 * C_FIELDS * N1 * N2 * (N3 + N3b)}
     return MemoryEstimate(model="two-body", grid=(N1, N2, N3, N3b),
                           grid_names=("N1", "N2", "N3", "N3_body"), items=items, dim=3)
