@@ -60,9 +60,9 @@ def foundation_loads(a, b, L, lam, mu):
     f = -divs
     top = sigma * N
     side = sigma * T                             # traction for outward normal +T
-    lf = S.lambdify((x, t), list(f), "numpy")
-    lt = S.lambdify((x, t), list(top), "numpy")
-    ls = S.lambdify((x, t), list(side), "numpy")
+    lf = S.lambdify((x, t), list(f), "numpy", cse=True)
+    lt = S.lambdify((x, t), list(top), "numpy", cse=True)
+    ls = S.lambdify((x, t), list(side), "numpy", cse=True)
     lu = S.lambdify((x, t), [u2, u3], "numpy")
     lU = S.lambdify((x, t), list(U), "numpy")
 

@@ -71,10 +71,12 @@ def test_garment_numbers_stay_where_the_physics_puts_them(garment):
     # Laplace's law where the fabric sticks (a membrane: p = κT node by node)
     stick = ~r["slide_B"]
     assert stick.sum() > 20 and sm["laplace_max_dev"] < 0.02
-    # the pressure follows the curvature: its peak where the ankle is most curved
+    # the pressure follows the curvature: its peak where the ankle is most curved (the section
+    # is symmetric: both maxima tie to rounding, and either may be the argmax)
     assert np.corrcoef(r["p_B"], r["kappa"])[0, 1] > 0.95
-    assert r["x2"][np.argmax(r["p_B"])] == pytest.approx(
-        r["x2"][np.argmax(r["kappa"])], abs=2 * np.diff(r["x2"])[0])
+    most_curved = r["x2"][np.isclose(r["kappa"], r["kappa"].max(), rtol=1e-9, atol=0)]
+    peak = r["x2"][np.argmax(r["p_B"])]
+    assert np.abs(most_curved - peak).min() <= 2 * np.diff(r["x2"])[0]
     # graduated compression: the ankle (x1 = -15 cm) carries the most, the class is at the ankle
     assert sm["leg_p_ankle_mmHg"] == pytest.approx(r["leg_p"].max())
     assert sm["leg_p_min_mmHg"] < 0.8 * sm["leg_p_ankle_mmHg"]

@@ -224,26 +224,23 @@ class ElasticBody:
 
     def element_matrices(self, sel) -> np.ndarray:
         """Element stiffness matrices (len(sel), d·2^d, d·2^d) of the Q1 cells ``sel``, local DOF
-        (c, a) at c·2^d + a: Σ_q w_q √g [λ (g^ij B_ij)ᵀ(g^kl B_kl) + 2μ B_ijᵀ g^ik g^jl B_kl]
-        with B the strain matrix at a Gauss point, as batched matrix products."""
+        (c, a) at c·2^d + a: Σ_q w_q √g B_ijᵀ C^{ijkl} B_kl with B the strain matrix at a Gauss
+        point and C^{ijkl} = 2μ g^ik g^jl + λ g^ij g^kl (B is symmetric in ij, so 2μ g^ik g^jl
+        acts as μ (g^ik g^jl + g^il g^jk)), C on the (ij), (kl) pairs as a d² × d² matrix per
+        Gauss point, applied by batched matrix products."""
         d = self.dim
         m = d * self._cells.shape[1]
         E, gi, wq = self.strain_operator(sel)
         n, nq = E.shape[:2]
-        Em = E.reshape(n, nq, d, d, m)                                       # [e,q,i,j,(c a)]
-        tr = np.einsum("eqij,eqijm->eqm", gi, Em, optimize=True)
-        # Eup_ij = g^ik E_kl g^lj (gi symmetric), as batched products on the (i, j) axes
-        Et = np.moveaxis(Em, -1, 2)                                          # [e,q,m,i,j]
-        Eup = gi[:, :, None] @ Et @ gi[:, :, None]
-        w = wq[:, :, None]
-        Bt = (Et * w[..., None, None]).reshape(n, nq, m, d * d)
+        Em = E.reshape(n, nq, d * d, m)                                      # [e,q,(ij),(c a)]
         mu, lam = self.mu, self.lam
         if np.ndim(mu) or np.ndim(lam):                      # layers: one value per x³ cell
-            mu = np.broadcast_to(self.per_cell(mu, sel), (n,))[:, None, None]
-            lam = np.broadcast_to(self.per_cell(lam, sel), (n,))[:, None, None]
-        Ke = 2 * mu * np.einsum("eqmk,eqnk->emn", Bt, Eup.reshape(n, nq, m, d * d), optimize=True)
-        Ke += lam * np.einsum("eqm,eqn->emn", tr * w, tr, optimize=True)
-        return Ke
+            mu = np.broadcast_to(self.per_cell(mu, sel), (n,))[:, None, None, None]
+            lam = np.broadcast_to(self.per_cell(lam, sel), (n,))[:, None, None, None]
+        C = 2 * mu * np.einsum("eqik,eqjl->eqijkl", gi, gi).reshape(n, nq, d * d, d * d)
+        C += lam * (gi.reshape(n, nq, d * d, 1) * gi.reshape(n, nq, 1, d * d))
+        C *= np.broadcast_to(wq, (n, nq))[:, :, None, None]
+        return np.einsum("eqkm,eqkn->emn", Em, C @ Em, optimize=True)
 
     def _x1_slab(self) -> int:
         """The number of cells in one x¹ layer of a 3D body whose element matrices repeat along
