@@ -211,6 +211,13 @@ class StructuredGrid:
         idx[-1] = np.array([i % self.shape[-1]])
         return np.ravel_multi_index(np.meshgrid(*idx, indexing="ij"), self.shape).ravel()
 
+    def with_last_axis(self, n: int, lower: float, upper: float) -> "StructuredGrid":
+        """This grid's nodes along every axis but the last, and ``n`` uniform nodes over
+        [lower, upper] along the last (e.g. Model B's overlying body on the foundation's
+        contact face)."""
+        return StructuredGrid(self.shape[:-1] + (int(n),), self.lower[:-1] + (lower,),
+                              self.upper[:-1] + (upper,), self.names, self.periodic)
+
     def dofs(self, nodes, component: int) -> np.ndarray:
         """Flat DOF indices of a component at the given nodes."""
         return component * self.n_nodes + np.asarray(nodes)

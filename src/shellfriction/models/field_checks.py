@@ -47,11 +47,11 @@ def _where(result, flat: int, shape) -> str:
     return out
 
 
-def _largest_strain(result, what: str, eps: np.ndarray, shape) -> tuple[float, str]:
+def _largest_strain(case, result, what: str, eps: np.ndarray, shape) -> tuple[float, str]:
     """(the largest of ``eps`` per node of a grid of ``shape``, x² its axis dim - 2, leaving out
     an open arc's loaded ends, whose traction is singular; a phrase naming the body and where)."""
     eps = np.array(eps, float).reshape(shape)
-    if result.parameters.get("wrap") != "closed":
+    if case.wrap != "closed":
         ends = [slice(None)] * len(shape)
         for j in (0, -1):
             ends[result.dim - 2] = j
@@ -80,7 +80,7 @@ def field_checks(case, result, grid: StructuredGrid) -> list[str]:
     """
     chart = case.chart()
     EF = mixed_strain(grid, chart, result.u)
-    strains = [_largest_strain(result, "the foundation", principal_max(EF), grid.shape)]
+    strains = [_largest_strain(case, result, "the foundation", principal_max(EF), grid.shape)]
     found = []
     m = grid.dim - 1
     fshape = grid.shape[:-1]
@@ -97,17 +97,15 @@ def field_checks(case, result, grid: StructuredGrid) -> list[str]:
             gm = chart.surface_chart.at(top.grid.points()).a
             Et = Et.copy()
             Et[m - 1] -= e0 * gm[m - 1] / gm[m - 1, m - 1]
-        strains.append(_largest_strain(result, "the shell (its membrane strain from the "
+        strains.append(_largest_strain(case, result, "the shell (its membrane strain from the "
                                        "relaxed state)", principal_max(Et), fshape))
     elif result.body is not None:
-        gB = StructuredGrid(grid.shape[:-1] + (len(result.body["x3"]),),
-                            grid.lower[:-1] + (0.0,), grid.upper[:-1] + (case.h,), grid.names,
-                            grid.periodic)
+        gB = grid.with_last_axis(len(result.body["x3"]), 0.0, float(case.h))
         pts = gB.points()
         e0 = _eigenstrain(case, pts[0] if m == 2 else None, pts.shape[1])
         eB = principal_max(mixed_strain(gB, chart, result.body["v"], e0))
         eB = eB.reshape(gB.shape).max(axis=-1).ravel()
-        strains.append(_largest_strain(result, "the overlying body (from its relaxed state)",
+        strains.append(_largest_strain(case, result, "the overlying body (from its relaxed state)",
                                        eB, fshape))
     eps, where = max(strains, key=lambda s: s[0])
     if eps > STRAIN_LIMIT:

@@ -77,10 +77,7 @@ def body_grid(case: "Case") -> StructuredGrid:
         Over x³ ∈ [0, h] with N3_body nodes, on the foundation's face nodes (the interface's
         nodes are shared).
     """
-    g = foundation_grid_uniform(case)
-    h = float(case.h)
-    return StructuredGrid(g.shape[:-1] + (int(case.N3_body),), g.lower[:-1] + (0.0,),
-                          g.upper[:-1] + (h,), g.names, g.periodic)
+    return foundation_grid_uniform(case).with_last_axis(case.N3_body, 0.0, float(case.h))
 
 
 def _face_normal(chart, axis: int, sign: float, scale: float):
