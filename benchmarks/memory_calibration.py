@@ -46,8 +46,9 @@ GRIDS = {
 }
 
 
-def measured_peak(model: str, grid: dict) -> int:
-    """Peak RSS (bytes) of a fresh process solving one case with the default options."""
+def measured_peak(model: str, grid: dict, timeout: float | None = None) -> int:
+    """Peak RSS (bytes) of a fresh process solving one case with the default options (also
+    what tests/test_resources.py re-measures)."""
     inner = ("import scipy.sparse.linalg, scipy.linalg\n"
              "from shellfriction import Case, api\n"
              f"api.solve(Case(**{grid!r}), model={model!r}, check_memory=False)\n")
@@ -55,7 +56,8 @@ def measured_peak(model: str, grid: dict) -> int:
              f"p = subprocess.run([sys.executable, '-W', 'ignore', '-c', {inner!r}])\n"
              "assert p.returncode == 0\n"
              "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024)\n")
-    p = subprocess.run([sys.executable, "-c", outer], env=ENV, capture_output=True, text=True)
+    p = subprocess.run([sys.executable, "-c", outer], env=ENV, capture_output=True, text=True,
+                       timeout=timeout)
     if p.returncode != 0:
         raise RuntimeError(p.stderr.strip()[-400:])
     return int(p.stdout.strip().splitlines()[-1])

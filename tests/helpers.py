@@ -21,3 +21,30 @@ def plane_chart(profile, L):
     from shellfriction.geometry.surfaces import CrossSection
 
     return FoundationChart(CrossSection(profile), L)
+
+
+def run(capsys, *argv):
+    """``(exit status, stdout, stderr)`` of one in-process run of the command line
+    (:func:`shellfriction.cli.commands.main`; argparse's SystemExit gives the status)."""
+    from shellfriction.cli.commands import main
+
+    capsys.readouterr()                               # drop anything captured before
+    try:
+        rc = main([str(a) for a in argv])
+    except SystemExit as exc:                         # argparse: its errors and --help
+        rc = exc.code
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def load_script(path):
+    """A script of the repository (benchmarks/, paper/) loaded as a module from its path (and
+    registered in sys.modules under its stem, as its dataclasses need)."""
+    import importlib.util
+    import sys
+
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[path.stem] = mod
+    spec.loader.exec_module(mod)
+    return mod

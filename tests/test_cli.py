@@ -28,6 +28,7 @@ import shellfriction
 from shellfriction.cli import commands as cli
 from shellfriction.config import case as config
 from shellfriction.cli.commands import main
+from helpers import run
 from shellfriction.errors import SolverError
 
 TINY = ("--set", "N2=21", "--set", "N3=7")          # ~10 ms per Model A solve
@@ -40,17 +41,6 @@ HALF_PI = math.pi / 2
 PNG, PDF = b"\x89PNG\r\n\x1a\n", b"%PDF"
 HYPO = settings(max_examples=40, deadline=None,
                 suppress_health_check=[HealthCheck.function_scoped_fixture])
-
-
-def run(capsys, *argv):
-    """``(exit status, stdout, stderr)`` of one in-process run of the CLI."""
-    capsys.readouterr()                               # drop anything captured before
-    try:
-        rc = main([str(a) for a in argv])
-    except SystemExit as exc:                         # argparse: its errors and --help
-        rc = exc.code
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def strict_json(text: str):

@@ -10,22 +10,12 @@ import sys
 
 import pytest
 
-from shellfriction.cli.commands import main
+from helpers import run
 from shellfriction.cli.parser import keys_help
 from shellfriction.cli.text import summary_text
 from shellfriction.infra import progress
 
 TINY = ("--set", "N2=21", "--set", "N3=7", "--set", "N3_body=3")
-
-
-def run(capsys, *argv):
-    capsys.readouterr()
-    try:
-        rc = main([str(a) for a in argv])
-    except SystemExit as exc:
-        rc = exc.code
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def module(*args, columns=None):

@@ -5,7 +5,6 @@ and the cone algebra itself (solvers.soc)."""
 
 from __future__ import annotations
 
-import importlib.util
 import time
 from pathlib import Path
 
@@ -21,6 +20,8 @@ from shellfriction.solvers.cone.problem import BackendOutput, ConeProblem, ConeR
 from shellfriction.solvers.cone.solve import (auto_backend, cone_backends, register_cone_backend,
                                               solve_cone)
 from shellfriction.solvers.cone.ssn import ssn_solve
+
+from helpers import load_script
 
 BONDED, LIMITING, APEX, DEG_APEX, DEG_BOUNDARY, DEG_ZERO = range(6)
 #: the state solve_cone must report for each prescribed kind (degenerate ones included)
@@ -90,11 +91,7 @@ def prescribed(rng, dims, kinds, cond=1e3, dense_C=False, extra=0):
 
 def _bench():
     """benchmarks/cone_solvers.py (its Model-A-shaped face problems)."""
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "cone_solvers.py"
-    spec = importlib.util.spec_from_file_location("cone_solvers_bench", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script(Path(__file__).resolve().parents[1] / "benchmarks" / "cone_solvers.py")
 
 
 # ======================================================= the KKT conditions, recomputed here

@@ -8,6 +8,7 @@ import re
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -15,6 +16,8 @@ from shellfriction import Case
 from shellfriction import api
 from shellfriction.models import memory as resources
 from shellfriction.errors import ParameterError, ResourceError, ShellFrictionError
+
+from helpers import load_script
 
 HUGE = [dict(N2=20001, N3=20001), dict(N2=20001, N3=3)]
 ENV = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1",
@@ -360,19 +363,11 @@ def test_unknown_model_is_refused():
 
 # ------------------------------------------------------------------ calibration
 def measured_peak(model, grid: dict) -> int:
-    """Peak RSS (bytes) of a fresh process solving one case with the default options:
-    ``getrusage(RUSAGE_CHILDREN).ru_maxrss`` of a subprocess, read in another fresh process."""
-    inner = ("import scipy.sparse.linalg, scipy.linalg\n"
-             "from shellfriction import Case, api\n"
-             f"api.solve(Case(**{grid!r}), model={model!r}, check_memory=False)\n")
-    outer = ("import resource, subprocess, sys\n"
-             f"p = subprocess.run([sys.executable, '-c', {inner!r}])\n"
-             "assert p.returncode == 0\n"
-             "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024)\n")
-    p = subprocess.run([sys.executable, "-c", outer], env=ENV, capture_output=True, text=True,
-                       timeout=300)
-    assert p.returncode == 0, p.stderr
-    return int(p.stdout.strip().splitlines()[-1])
+    """Peak RSS (bytes) of a fresh process solving one case with the default options, measured
+    as benchmarks/memory_calibration.py measures the calibration grids."""
+    bench = load_script(Path(__file__).resolve().parents[1] / "benchmarks"
+                        / "memory_calibration.py")
+    return bench.measured_peak(model, grid, timeout=300)
 
 
 @pytest.mark.parametrize("model, grid", [

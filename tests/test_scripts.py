@@ -1,21 +1,13 @@
 """The paper and benchmark scripts run (quickly, on coarse grids) and reproduce stored numbers
 of this code's own converged runs (paper/out/convergence_*.md), so none of them can rot."""
 
-import importlib.util
-import sys
 from pathlib import Path
 
 import pytest
 
+from helpers import load_script as load
+
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def load(path):
-    spec = importlib.util.spec_from_file_location(path.stem, path)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[path.stem] = mod
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def test_convergence_script_model_a(tmp_path):

@@ -20,22 +20,11 @@ import numpy as np
 import pytest
 
 from shellfriction import Case
-from shellfriction.cli.commands import main
+from helpers import run
 from shellfriction.errors import ParameterError
 
 TINY = ("--set", "N2=21", "--set", "N3=7", "--set", "N3_body=3")
 SRC = str(Path(__file__).resolve().parents[1] / "src")
-
-
-def run(capsys, *argv):
-    """(exit status, stdout, stderr) of one in-process run of the command line."""
-    capsys.readouterr()
-    try:
-        rc = main([str(a) for a in argv])
-    except SystemExit as exc:
-        rc = exc.code
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def one_error(rc, err, code=2, key=None):

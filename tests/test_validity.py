@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from shellfriction import Case, solve
-from shellfriction.cli.commands import main
+from helpers import run
 from shellfriction.contact.capstan import capstan, exceeds_bound
 from shellfriction.errors import LongRunWarning, ModelRangeWarning
 from shellfriction.models import validity
@@ -24,13 +24,6 @@ def quiet_solve(case, model):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return solve(case, model=model)
-
-
-def run(capsys, *argv):
-    capsys.readouterr()
-    rc = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 # ==================================================================== 3. no false failure
