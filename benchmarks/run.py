@@ -439,7 +439,7 @@ def measure_pair(case_dict: dict, repeat: int, single_above: float, profile: boo
             wall = time.perf_counter() - t
             tm = dict(rb.solver.timings) if rb is not None else {}
             B.append(dict(wall=wall, **{k: tm.get(k, float("nan")) for k in
-                                        ("assembly", "schur", "newton")}))
+                                        ("assembly", "factorisation", "newton")}))
             if r == 0:
                 out.update(B_status=status, B_message=msg[:300],
                            B_method=rb.solver.method if rb is not None else "",
@@ -451,7 +451,7 @@ def measure_pair(case_dict: dict, repeat: int, single_above: float, profile: boo
     for k in B[0]:
         out[f"B_{k}"] = median([b[k] for b in B])
     out["B_runs"] = len(B)
-    out["B_rest"] = out["B_wall"] - sum(out[f"B_{k}"] for k in ("assembly", "schur", "newton")
+    out["B_rest"] = out["B_wall"] - sum(out[f"B_{k}"] for k in ("assembly", "factorisation", "newton")
                                          if not math.isnan(out[f"B_{k}"]))
     out["ratio"] = out["B_wall"] / out["A_wall"]
     out["rss_MB"] = rss_mb()
@@ -465,12 +465,13 @@ def part_B(ns) -> list:
     print("\n## Model B against Model A, same grid and case (same process, interleaved)")
     print(machine_line())
     print("A, B = wall time of shellfriction.solve(case, model='shell' / 'two-body'); B's split "
-          "from result.solver.timings: assembly (bodies and loads) | schur (both bodies' "
-          "assembly + factorisation + Schur complements on the interface) | newton (the "
+          "from result.solver.timings: assembly (bodies, loads, stiffness matrices) | fact (the "
+          "glued two-body system factorised once, its Schur complement on the interface jump) "
+          "| newton (the "
           "interface solve: Newton, fixed point, dense steps) | rest (result); "
           f"target B/A <= {TARGET_B_OVER_A:g} (in 3D <= {TARGET_B_OVER_A_3D:g}).")
     hdr = (f"| {'case':<18} | {'grid':>12} | {'runs':>4} | {'A s':>6} | {'B s':>7} | "
-           f"{'B/A':>6} | {'B schur':>7} | {'B newton':>8} | {'B rest':>6} | {'B it':>4} | "
+           f"{'B/A':>6} | {'B fact':>7} | {'B newton':>8} | {'B rest':>6} | {'B it':>4} | "
            f"{'B method':<34} | {'RSS MB':>6} | {'load':>13} |")
     print(hdr)
     print("|" + "|".join("-" * (len(c)) for c in hdr.split("|")[1:-1]) + "|")
@@ -486,7 +487,7 @@ def part_B(ns) -> list:
         flag = "" if r["B_status"] == "converged" else " FAILED"
         print(f"| {label:<18} | {grid:>12} | {r['A_runs']}/{r['B_runs']:<2} | "
               f"{r['A_wall']:>6.3g} | {r['B_wall']:>7.3g} | {r['ratio']:>6.2f} | "
-              f"{r['B_schur']:>7.3g} | {r['B_newton']:>8.3g} | {r['B_rest']:>6.3g} | "
+              f"{r['B_factorisation']:>7.3g} | {r['B_newton']:>8.3g} | {r['B_rest']:>6.3g} | "
               f"{r['B_iterations']:>4} | {(r['B_method'] + flag)[:34]:<34} | {r['rss_MB']:>6.0f} | "
               f"{r['load_start']:>13} |", flush=True)
     _write("model_b_vs_a", rows)

@@ -211,12 +211,11 @@ def test_tresca_step_is_optimal_for_its_bounds():
     P = SlipProblem(I)
     ev = np.linalg.eigvalsh(P.A0)
     assert ev[0] < 1e-12 * ev[-1]                    # the rotation about the centre
-    g = P.bounds(P.normal_force(np.concatenate([np.linalg.solve(I.SF + I.SB, I.gB),
-                                                np.zeros(I.nW)]), I.gB))
+    g = P.bounds(I.normal_force(np.zeros(I.nW)))     # the bonded solution's
     g = np.maximum(g, 0.2 * g.max())                 # enough friction everywhere to hold
-    s, rec = P.solve(g, I.gB)
+    s, rec = P.solve(g)
     assert rec.converged
-    t = P.b(I.gB) - P.A @ s
+    t = P.b() - P.A @ s
     scale = g.max()
     assert np.all(np.abs(t) <= g + 1e-6 * scale)
     sl = np.abs(s) > 1e-6 * np.abs(s).max()
@@ -238,7 +237,7 @@ def test_huber_fixed_point_gives_the_kikuchi_oden_solution():
     assert fp.z is not None, fp.message
     assert any(st.get("polished") for st in fp.steps)
     res = solve(case, "kikuchi-oden")
-    u, w, _ = I.split(fp.z)
+    w, _ = I.split(fp.z)
     s = I.R @ w
     np.testing.assert_allclose(s, res.contact["gap"], rtol=0,
                                atol=1e-8 * np.abs(res.contact["gap"]).max())

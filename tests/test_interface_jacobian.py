@@ -10,6 +10,7 @@ import pytest
 
 from shellfriction import Case
 from shellfriction.models.model_b import solver as tb
+from shellfriction.models.scaling import normalised
 
 CASES = {
     2: dict(N2=21, N3=7, N3_body=3),
@@ -43,8 +44,8 @@ def test_interface_jacobian_is_the_derivative_of_the_residual(monkeypatch, dim, 
     slide, contact = (np.unpackbits(np.frombuffer(b, np.uint8)) for b in I.state(z))
     assert 0 < slide[:I.nW].sum() < I.nW, "both stick and slip nodes"
     # away from the solution too: a perturbed point (the residual is not zero there)
-    u, w, t = I.split(z)
-    scale = np.concatenate([np.full(I.nU, np.abs(u).max()), np.full(I.nW, np.abs(w).max())]
+    w, t = I.split(z)
+    scale = np.concatenate([np.full(I.nW, np.abs(w).max())]
                            + ([np.full(I.nW, np.abs(t).max())] if t is not None else []))
     for point in (z, z + 0.05 * scale * rng.standard_normal(z.size)):
         R0, J = I.residual(point)
@@ -62,22 +63,28 @@ def test_interface_jacobian_is_the_derivative_of_the_residual(monkeypatch, dim, 
             np.testing.assert_allclose(Jd, fd, rtol=0, atol=1e-6 * np.abs(Jd).max())
 
 
-@pytest.mark.parametrize("law", ["kikuchi-oden", "coulomb"])
 @pytest.mark.parametrize("dim", [2, 3])
-def test_reduced_newton_step_is_the_full_newton_step(monkeypatch, dim, law):
-    """The step that Newton takes (u eliminated, :class:`ReducedStep`) solves the full Jacobian's
-    system, at and away from the solution."""
-    case = Case(nu_F=0.3, epsilon=1e-6, **CASES[dim])
-    I, z = _interface(monkeypatch, case, law)
-    rng = np.random.default_rng(10 + dim)
-    u, w, t = I.split(z)
-    scale = np.concatenate([np.full(I.nU, np.abs(u).max()), np.full(I.nW, np.abs(w).max())]
-                           + ([np.full(I.nW, np.abs(t).max())] if t is not None else []))
-    for point in (I.tied(), z + 0.05 * scale * rng.standard_normal(z.size)):
-        R, J = I.residual(point)
-        R2, step = I.residual(point, reduced=True)
-        np.testing.assert_array_equal(R, R2)
-        b = -R + rng.standard_normal(R.size) * np.abs(R).max()        # any right-hand side
-        full = np.linalg.solve(J, b)
-        np.testing.assert_allclose(step.solve(b), full, rtol=0,
-                                   atol=1e-8 * np.abs(full).max())
+def test_glued_condensation_is_the_series_of_both_bodies_schur_complements(dim):
+    """The glued factorisation's Schur complement on the interface jump is the series stiffness
+    of the two bodies condensed separately onto their faces, P = S_B - S_B (S_F + S_B)⁻¹ S_B,
+    and its load p = g_B - S_B (S_F + S_B)⁻¹ g_B (the bonded interface force), with S_F, S_B, g_B
+    from two independent factorisations (SuperLU) of the foundation and the body alone."""
+    from shellfriction.solvers.linear.factorize import factorize
+
+    case, _ = normalised(Case(nu_F=0.3, epsilon=1e-6, **CASES[dim]))
+    S = tb.assemble(case, "kikuchi-oden")
+    face, I = S.face, S.I
+    KF = S.fnd.K[S.free_F][:, S.free_F].tocsr()
+    KB = S.bdy.K[S.free_B][:, S.free_B].tocsr()
+    FF = factorize(KF, "superlu", schur=face["cF"])
+    FB = factorize(KB, "superlu", schur=face["cB"])
+    SF, SB = FF.schur(), FB.schur()
+    gB = FB.condensed_rhs(S.fB[S.free_B])
+    X = np.linalg.solve(SF + SB, np.column_stack([SB, gB]))
+    P_ref = SB - SB @ X[:, :-1]
+    p_ref = gB - SB @ X[:, -1]
+    o = S.glued.order                                   # the face DOF of each row of P
+    scale = np.abs(P_ref).max()
+    np.testing.assert_allclose(I.P, P_ref[np.ix_(o, o)], rtol=0, atol=1e-10 * scale)
+    np.testing.assert_allclose(I.p, p_ref[o], rtol=0, atol=1e-10 * np.abs(p_ref).max())
+    assert np.abs(I.p).max() > 1e-3 * np.abs(gB).max()  # a real load, not zero to rounding

@@ -469,10 +469,14 @@ def check_returned_fields(case, res):
     lam, s = x[S.il], res.contact["gap"]
     cap = S.nu_F * np.maximum(lam, 0.0) * S.phi
     scale = cap.max()
-    assert np.all(np.abs(q) <= cap + 1e-10 * scale)
+    # q is the balance of the face rows of either body, known to their rounding floor
+    # eps |A| |x|: where the body slides almost rigidly (the circle near the capstan bound,
+    # slips 1e4 times the foundation's displacement) the body's rows set it, 1.5e-10 of scale
+    q_floor = 10 * np.finfo(float).eps * (abs(S.A) @ np.abs(x))[S.iv2]
+    assert np.all(np.abs(q) <= cap + 1e-10 * scale + q_floor)
     sl = res.contact["state"] == 1
     np.testing.assert_allclose(np.abs(q[sl]), cap[sl], rtol=0, atol=1e-8 * scale)
-    assert np.all(q[sl] * np.sign(s[sl]) <= 1e-10 * scale)      # (nodes in tension: q = 0)
+    assert np.all(q[sl] * np.sign(s[sl]) <= 1e-10 * scale + q_floor[sl])   # (in tension: q = 0)
 
 
 @pytest.fixture(scope="module")

@@ -228,14 +228,16 @@ def _shell_3d(case: Case) -> MemoryEstimate:
 
 @register_estimator("two-body", dim=2)
 def _two_body_2d(case: Case) -> MemoryEstimate:
+    """Both bodies glued into one factorisation with the interface jump as its Schur set
+    (:mod:`~shellfriction.models.model_b.interface`): the fill of its nF + nB unknowns, the
+    dense 2N2 x 2N2 series stiffness P and the N2 x N2 Newton blocks."""
     N2, N3, N3b = case.N2, case.N3, case.N3_body
     cells = (N2 - 1) * (N3 - 1) + (N2 - 1) * (N3b - 1)
-    nF = 2 * N2 * (N3 - 1)                    # free foundation DOFs
-    nB = 2 * N2 * N3b                         # body DOFs
+    n = 2 * N2 * (N3 - 1) + 2 * N2 * N3b      # free foundation DOFs, body DOFs (glued)
     m = 2 * N2
     k = ("two-body", 2)
     items = {"assembly": C_ASSEMBLY[k] * cells,
-             "sparse factor fill": C_FILL[k] * (_nlogn(nF) + _nlogn(nB)),
+             "sparse factor fill": C_FILL[k] * _nlogn(n),
              "dense Schur/condensed matrices": C_DENSE[k] * 8.0 * m * m,
              "dense Newton Jacobian": C_DENSE[k] * 8.0 * (3 * N2) ** 2,
              "fields/results": 2 * C_FIELDS * N2 * (N3 + N3b)}
@@ -245,26 +247,24 @@ def _two_body_2d(case: Case) -> MemoryEstimate:
 
 @register_estimator("two-body", dim=3)
 def _two_body_3d(case: Case) -> MemoryEstimate:
-    """Both 3D bodies factorised with their interface Schur complements (the factor
-    coefficient is Model A's 3D one: the same factorisation), and the dense interface arrays
-    the solve holds, counted (q = N1 N2 interface nodes; m = 3q face DOFs, nW = 2q slips,
-    nN = q normal DOFs): S_F and S_B (the factorisations' root fronts, 2 m²), the elimination
-    of u (the Cholesky factor of S_F + S_B, m², L⁻¹ S_B[:, T] and L⁻¹ S_B[:, N], m (nW + nN),
-    the slip stiffness nW² and Λ_w nN nW) and the Newton step (its dense system, the LU's
-    copy and one temporary of its size: nW unknowns with Kikuchi-Oden, 2 nW with Coulomb),
-    times the fraction of them held at once at the peak (``C_DENSE``, fitted)."""
+    """Both 3D bodies glued into one factorisation with the interface jump as its Schur set
+    (the factor coefficient is Model A's 3D one), and the dense interface arrays the solve
+    holds, counted (q = N1 N2 interface nodes; m = 3q face DOFs, nW = 2q slips, nN = q normal
+    DOFs): the series stiffness P (the root front, m²), its blocks M (nW²) and Λ (nN nW), the
+    metric factor R (nW²) and the Newton step (its dense system, the LU's copy and one
+    temporary of its size: nW unknowns with Kikuchi-Oden, 2 nW with Coulomb), times the
+    fraction of them held at once at the peak (``C_DENSE``, fitted)."""
     N1, N2, N3, N3b = case.N1, case.N2, case.N3, case.N3_body
     cells = (N1 - 1) * (N2 - 1) * ((N3 - 1) + (N3b - 1))
-    nF = 3 * N1 * N2 * (N3 - 1)
-    nB = 3 * N1 * N2 * N3b
+    n = 3 * N1 * N2 * (N3 - 1) + 3 * N1 * N2 * N3b
     q = N1 * N2
     m, nW, nN = 3 * q, 2 * q, q
     step = (2 if case.friction_law == "coulomb" else 1) * nW
     kA, kB = ("shell", 3), ("two-body", 3)
     items = {"assembly": C_ASSEMBLY[kA] * cells,
-             "sparse factor fill": C_FILL[kA] * (nF ** (4.0 / 3.0) + nB ** (4.0 / 3.0)),
-             "dense Schur/condensed matrices": C_DENSE[kB] * 8.0 * (3 * m * m + m * (nW + nN)
-                                                                + nW * nW + nN * nW),
+             "sparse factor fill": C_FILL[kA] * n ** (4.0 / 3.0),
+             "dense Schur/condensed matrices": C_DENSE[kB] * 8.0 * (m * m + 2 * nW * nW
+                                                                + nN * nW),
              "dense Newton Jacobian": C_DENSE[kB] * 8.0 * 3 * step * step,
              "fields/results": 3 * C_FIELDS * N1 * N2 * (N3 + N3b)}
     return MemoryEstimate(model="two-body", grid=(N1, N2, N3, N3b),

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...infra import progress
-from .step import interface_newton
+from .step import dense_step, interface_newton
 
 #: the continuation's defaults: tolerance and budget of the intermediate stages, total budget
 STAGE_TOL = 1e-6
@@ -59,24 +59,19 @@ def d_residual_d_eps(I, z: np.ndarray) -> np.ndarray:
     I : Interface
         A Kikuchi–Oden interface problem.
     z : ndarray
-        The interface unknowns (u, w).
+        The interface unknowns (the slips w).
 
     Returns
     -------
     ndarray
-        On the stick branch t = -ν_F λ⁺ s/ε, so ∂t/∂ε = ν_F λ⁺ s/ε² and ∂q/∂ε = Rᵀ ∂t/∂ε, which
-        enters the foundation's tangential rows with + and the body's with -.
+        On the stick branch t = -ν_F λ⁺ s/ε, so ∂t/∂ε = ν_F λ⁺ s/ε², and the body's tangential
+        rows R_w = (r_B)_T - Rᵀ t have ∂R_w/∂ε = -Rᵀ ∂t/∂ε.
     """
-    u, w, _ = I.split(z)
-    v = I.body_face(u, w)
-    lamT = I.lam_T((I.SB @ v - I.gB)[I.iN])
+    w, _ = I.split(z)
+    lamT = I.lam_T(I.normal_force(w))
     s = I.R @ w
     stick = I.node_norm(s) < I.eps
-    dq = I.R.T @ np.where(stick, I.nu_F * np.maximum(lamT, 0.0) * s / I.eps ** 2, 0.0)
-    out = np.zeros(I.n)
-    out[I.iT] += dq
-    out[I.nU:I.nU + I.nW] -= dq
-    return out
+    return -(I.R.T @ np.where(stick, I.nu_F * np.maximum(lamT, 0.0) * s / I.eps ** 2, 0.0))
 
 
 def predicted(I, z: np.ndarray, eps_old: float, eps_new: float) -> np.ndarray:
@@ -99,8 +94,8 @@ def predicted(I, z: np.ndarray, eps_old: float, eps_new: float) -> np.ndarray:
     """
     old, new = I.with_eps(eps_old), I.with_eps(eps_new)
     try:
-        _, step = old.residual(z, reduced=True)
-        zp = z + (eps_new - eps_old) * step.solve(-d_residual_d_eps(old, z))
+        _, J = old.residual(z)
+        zp = z + (eps_new - eps_old) * dense_step(J, -d_residual_d_eps(old, z))
     except (RuntimeError, np.linalg.LinAlgError):
         return z
     r0 = new.norm(new.residual(z, jacobian=False)[0])

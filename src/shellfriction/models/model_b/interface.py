@@ -3,16 +3,21 @@
 
 Both bodies are linear away from the interface ω (the foundation's top face = the overlying
 body's bottom face, shared nodes), so the discrete two-body problem reduces exactly to the
-interface unknowns. With S_F the foundation's Schur complement on its free face DOFs (bottom
-clamped), S_B and g_B the body's Schur complement and condensed load on the same DOFs (one
-factorisation each, :func:`~shellfriction.solvers.linear.factorize`), the unknowns are
+interface. The two bodies are *glued* into one sparse system whose unknowns are the foundation's
+DOFs (its face displacement u among them), the body's interior DOFs and the jump δ = v - u of
+the body's face displacement v over the foundation's; this system is factorised once
+(:func:`~shellfriction.solvers.linear.factorize`) with δ kept: its Schur complement P on δ is
+the interface's series stiffness (S_F⁻¹ + S_B⁻¹)⁻¹ of the two bodies' face Schur complements,
+and its condensed load p, so that the force on the body's face at equilibrium of everything
+else is r_B(δ) = P δ - p. Normal continuity v³ = u³ is δ_N = 0; the unknowns are
 
-    z = (u, w):  u the foundation's face displacement (u^α, u³),
-                 w = v_T - u_T the relative tangential displacement (v³ = u³: normal continuity),
+    z = w:       w = δ_T = v_T - u_T, the relative tangential displacement (Kikuchi–Oden),
+    z = (w, t):  and the friction force t (Coulomb),
 
-and with v = u + E_T w, r_F = S_F u, r_B = S_B v - g_B the interface equations are
+with the equations (the foundation's and the body's face equations added, the friction forces
+cancel: what remains is the body's tangential equation)
 
-    R_uT = (r_F)_T + q,   R_uN = (r_F)_N + (r_B)_N,   R_w = (r_B)_T - q,
+    R_w = M w - p_T - q,    M = P_TT,    λ = Λ w - p_N,    Λ = P_NT,
 
 where λ = (r_B)_N is the normal force on the body (the computed normal stress, weak continuity
 of T³₃; the pressure p = λ/ΔA with ΔA the node's area) and q the friction force on the body's
@@ -29,10 +34,15 @@ physical friction force:
 λ⁺ = max(λ, 0): a node in tension carries no friction (normal continuity stays bilateral; such
 nodes are reported). The generalised Jacobian is exact (d g_ε/ds = I/ε on the stick branch,
 (I - ŝŝᵀ)/|s| on the sliding one; the disk projection's Jacobian likewise), so semismooth Newton
-converges superlinearly once the branch partition settles.
+converges superlinearly once the branch partition settles; each step is one dense solve of the
+slips (and friction forces).
 
-The Newton step with u eliminated is :mod:`shellfriction.models.model_b.step`; the starts from
-which Newton is run, and the answer, are :mod:`shellfriction.models.model_b.newton_path`.
+Why glued: condensing each body onto the face separately (two Schur complements S_F, S_B of
+the face's size) and then eliminating u densely costs two factorisations and a dense Cholesky
+with triangular solves of the face's size; the glued factorisation eliminates u by nested
+dissection inside the sparse factorisation (measured in docs/model_b_solver.md). The Newton
+method on these equations is :mod:`shellfriction.models.model_b.step`; the starts from which it
+is run, and the answer, are :mod:`shellfriction.models.model_b.newton_path`.
 """
 
 from __future__ import annotations
@@ -47,27 +57,27 @@ import scipy.sparse as sp
 
 from ...fem.elasticity import ElasticBody
 from ...infra import progress
-from ...solvers.linear.factorize import factorize, grid_structure
-from .step import Elimination, ReducedStep, add_sparse
+from ...solvers.linear.base import Structure, nested_order
+from ...solvers.linear.factorize import factorize
+from .step import add_sparse
 
 LAWS = ("kikuchi-oden", "coulomb")
-#: the cached properties of :class:`Interface` that depend on neither ε nor the law (the
-#: constant Jacobian part ``_J0`` depends on the law)
-_SHARED_CACHES = ("_pairs", "Rs", "_dlam", "lambda_rows", "eliminated")
+#: the cached properties of :class:`Interface` that depend on neither ε nor the law
+_SHARED_CACHES = ("_pairs", "Rs", "M", "Lw", "lambda_rows")
 
 
 @dataclass
 class Interface:
     """The condensed interface problem (see the module docstring for the equations).
 
-    Layout: ``uf`` are the free face DOFs (component-major over the face nodes, the same set
-    for both bodies); ``iT``, ``iN`` positions in ``uf`` of the tangential / normal DOFs; the
-    w (and t) entries are ordered like ``iT``; ``node_T`` the face node of each w entry,
-    ``node_N`` of each normal DOF; R (nW × nW) the block-diagonal Cholesky factor with s = R w."""
+    Layout: ``P`` (nU × nU) and ``p`` are over the free face DOFs in the order of the
+    factorisation's Schur set; ``iT``, ``iN`` the positions of the tangential / normal DOFs in
+    that order; the w (and t) entries are ordered like ``iT`` (node by node); ``node_T`` the face
+    node of each w entry, ``node_N`` of each normal DOF; R (nW × nW) the block-diagonal Cholesky
+    factor with s = R w."""
 
-    SF: np.ndarray
-    SB: np.ndarray
-    gB: np.ndarray              # the body's condensed load
+    P: np.ndarray
+    p: np.ndarray
     iT: np.ndarray
     iN: np.ndarray
     node_T: np.ndarray
@@ -79,13 +89,13 @@ class Interface:
     law: str
     rho: float                  # Alart–Curnier augmentation (N/m)
     n_nodes: int
-    f_scale: float              # the scale of the residual: |g_B|
+    f_scale: float              # the scale of the residual: |p|, the bonded interface forces
     timings: dict = field(default_factory=dict)
 
     @property
     def nU(self) -> int:
-        """The number of face displacement unknowns u."""
-        return self.SF.shape[0]
+        """The number of free face DOFs (the size of P)."""
+        return self.P.shape[0]
 
     @property
     def nW(self) -> int:
@@ -94,23 +104,40 @@ class Interface:
 
     @property
     def n(self) -> int:
-        """The number of unknowns: (u, w), for Coulomb (u, w, t)."""
-        return self.nU + self.nW * (2 if self.law == "coulomb" else 1)
+        """The number of unknowns: w, for Coulomb (w, t)."""
+        return self.nW * (2 if self.law == "coulomb" else 1)
 
     # ------------------------------------------------------------------ pieces
-    def split(self, z):
-        """(u, w, t) of the unknowns z (t None for Kikuchi–Oden)."""
-        z = np.asarray(z, float)
-        u = z[:self.nU]
-        w = z[self.nU:self.nU + self.nW]
-        t = z[self.nU + self.nW:] if self.law == "coulomb" else None
-        return u, w, t
+    @cached_property
+    def M(self) -> np.ndarray:
+        """The slip stiffness P_TT (nW × nW, symmetric)."""
+        return np.ascontiguousarray(self.P[np.ix_(self.iT, self.iT)])
 
-    def body_face(self, u, w):
-        """The body's face displacement v = u + E_T w."""
-        v = u.copy()
-        v[self.iT] += w
-        return v
+    @cached_property
+    def Lw(self) -> np.ndarray:
+        """Λ = P_NT = ∂λ/∂w (nN × nW)."""
+        return np.ascontiguousarray(self.P[np.ix_(self.iN, self.iT)])
+
+    def split(self, z):
+        """(w, t) of the unknowns z (t None for Kikuchi–Oden)."""
+        z = np.asarray(z, float)
+        w = z[:self.nW]
+        t = z[self.nW:] if self.law == "coulomb" else None
+        return w, t
+
+    def jump(self, w) -> np.ndarray:
+        """The jump δ (in the order of P) of the slips w: δ_T = w, δ_N = 0."""
+        d = np.zeros(self.nU)
+        d[self.iT] = w
+        return d
+
+    def normal_force(self, w) -> np.ndarray:
+        """λ = Λ w - p_N on the normal DOFs."""
+        return self.Lw @ w - self.p[self.iN]
+
+    def shear(self, w) -> np.ndarray:
+        """(r_B)_T = M w - p_T: the body's tangential face force, which friction must carry."""
+        return self.M @ w - self.p[self.iT]
 
     def node_norm(self, x):
         """|x| per w-group (the node's tangential vector), broadcast back to the entries."""
@@ -180,133 +207,81 @@ class Interface:
         return P, D, dr, out
 
     # ------------------------------------------------------------------ residual
-    def residual(self, z, jacobian=True, reduced=False):
+    def residual(self, z, jacobian=True):
         """The interface residual R(z) and, with ``jacobian``, its generalised Jacobian (dense
-        n × n); with ``reduced``, instead of J a :class:`ReducedStep` that solves J dz = b with
-        u eliminated (the same Newton step, see :meth:`ReducedStep.solve`)."""
-        u, w, t = self.split(z)
-        v = self.body_face(u, w)
-        rF = self.SF @ u
-        rB = self.SB @ v - self.gB
-        lam = rB[self.iN]
+        n × n; None without)."""
+        w, t = self.split(z)
+        lam = self.normal_force(w)
         lamT = self.lam_T(lam)
         s = self.R @ w
         if self.law == "coulomb":
             r = self.nu_F * np.maximum(lamT, 0.0)
-            y = t - self.rho * s
-            P, D, dr, _ = self.disk(y, r, jacobian)
-            C = t - P
+            P, D, dr, _ = self.disk(t - self.rho * s, r, jacobian)
             tq = t
         else:
             tq, dt_ds, dt_dl, _ = self.ko(s, lamT, jacobian)
-        q = self.R.T @ tq
-        RuT = rF[self.iT] + q
-        RuN = rF[self.iN] + lam
-        Rw = rB[self.iT] - q
-        Ru = np.empty(self.nU)
-        Ru[self.iT], Ru[self.iN] = RuT, RuN
-        R = np.concatenate([Ru, Rw] + ([C] if self.law == "coulomb" else []))
+        Rw = self.shear(w) - self.R.T @ tq
+        R = np.concatenate([Rw, t - P]) if self.law == "coulomb" else Rw
         if not jacobian:
             return R, None
-        if reduced:
-            if self.law == "coulomb":
-                return R, ReducedStep(self, f=dr * self.nu_F * (lamT > 0), D=D)
-            return R, ReducedStep(self, coef=self.Rs.T @ dt_dl,
-                                  M=self.Rs.T @ dt_ds @ self.Rs)
-        nU, nW = self.nU, self.nW
-        J = self._J0.copy()
-        if self.law == "coulomb":
-            # C = t - Π(t - ρ R w, ν_F λ⁺): ∂C/∂t = I - D, ∂C/∂w = ρ D R, ∂C/∂λ = -dr ν_F H
-            c = nU + nW
-            add_sparse(J, c, c, -D)
-            add_sparse(J, c, nU, self.rho * (D @ self.Rs))
-            self._add_lambda_rows(J, c + np.arange(nW), -dr * self.nu_F * (lamT > 0))
-        else:
-            # via λ: dq = Rᵀ diag(∂t/∂λ) ∂λ_T/∂(u, w); every w entry of a node has that node's
-            # λ row, so row i of dq is coef_i times the λ row of its node
-            coef = self.Rs.T @ dt_dl
-            self._add_lambda_rows(J, self.iT, coef)
-            self._add_lambda_rows(J, nU + np.arange(nW), -coef)
-            M = self.Rs.T @ dt_ds @ self.Rs                           # via s = R w
-            add_sparse(J, self.iT, nU, M)
-            add_sparse(J, nU, nU, -M)
-        return R, J
+        return R, self._jacobian(lamT, D=D, dr=dr) if self.law == "coulomb" else \
+            self._jacobian(lamT, dt_ds=dt_ds, dt_dl=dt_dl)
 
-    # ------------------------------------------------------------------ Jacobian pieces
-    @cached_property
-    def _dlam(self) -> np.ndarray:
-        """∂λ/∂(u, w) (normal DOFs × (nU + nW)): λ = (S_B v - g_B)_N is linear in (u, w)."""
-        SBN = self.SB[self.iN]
-        return np.hstack([SBN, SBN[:, self.iT]])
+    def _jacobian(self, lamT, *, dt_ds=None, dt_dl=None, D=None, dr=None) -> np.ndarray:
+        """The dense Jacobian of :meth:`residual` (c ⊗ Λ: row i is c_i times the Λ row of w
+        entry i's node, λ being the same for all entries of a node):
+
+        * Kikuchi–Oden: M - c ⊗ Λ - Rᵀ ∂t/∂s R, c = Rᵀ ∂t/∂λ per w entry;
+        * Coulomb: [[M, -Rᵀ], [ρ D R - f ⊗ Λ, I - D]], f = ν_F H(λ) ∂Π/∂r, D = ∂Π/∂y."""
+        nW = self.nW
+        lam_row, has = self.lambda_rows
+        if self.law == "coulomb":
+            f = dr * self.nu_F * (lamT > 0) * has
+            J = np.empty((2 * nW, 2 * nW))
+            J[:nW, :nW] = self.M
+            J[:nW, nW:] = -self.R.T
+            J[nW:, :nW] = -f[:, None] * self.Lw[lam_row]
+            J[nW:, nW:] = np.eye(nW)
+            add_sparse(J, nW, nW, -D)
+            add_sparse(J, nW, 0, self.rho * (D @ self.Rs))
+            return J
+        coef = (self.Rs.T @ dt_dl) * has
+        J = self.M - coef[:, None] * self.Lw[lam_row]
+        add_sparse(J, 0, 0, -(self.Rs.T @ dt_ds @ self.Rs))
+        return J
 
     @cached_property
     def lambda_rows(self) -> tuple:
-        """For each w entry: the row of ∂λ/∂(u, w) (its node's normal DOF; 0 where the node
-        has none) and 1.0 where it has one, else 0.0."""
+        """For each w entry: the row of Λ (its node's normal DOF; 0 where the node has none)
+        and 1.0 where it has one, else 0.0."""
         pos = np.full(self.n_nodes, -1)
         pos[self.node_N] = np.arange(self.node_N.size)
         row = pos[self.node_T]
         return np.maximum(row, 0), (row >= 0).astype(float)
 
-    def _add_lambda_rows(self, J, rows, coef, chunk: int = 256):
-        """J[rows[i], :nU + nW] += coef_i ∂λ/∂(u, w) of w entry i's node, a few rows at a time
-        (no temporary of the Jacobian's size: fresh large arrays are slow to touch)."""
-        nz = self.nU + self.nW
-        lam_row, has = self.lambda_rows
-        coef = coef * has
-        for k in range(0, rows.size, chunk):
-            sl = slice(k, k + chunk)
-            J[rows[sl], :nz] += coef[sl, None] * self._dlam[lam_row[sl]]
-
-    @cached_property
-    def _J0(self) -> np.ndarray:
-        """The part of the Jacobian that does not depend on z: the Schur complements, ∂λ, and
-        for Coulomb the friction forces' entries Rᵀ and the identity of ∂C/∂t."""
-        nU, nW = self.nU, self.nW
-        J = np.zeros((self.n, self.n))
-        J[:nU, :nU] = self.SF
-        J[self.iN, :nU + nW] += self._dlam
-        J[nU:nU + nW, :nU] = self.SB[self.iT]
-        J[nU:nU + nW, nU:nU + nW] = self.SB[np.ix_(self.iT, self.iT)]
-        if self.law == "coulomb":
-            c = nU + nW
-            J[self.iT, c:] += self.R.T
-            J[nU:nU + nW, c:] -= self.R.T
-            J[c + np.arange(nW), c + np.arange(nW)] = 1.0
-        return J
-
-    @cached_property
-    def eliminated(self) -> Elimination:
-        """u eliminated (:class:`~shellfriction.models.model_b.step.Elimination`): H_uu =
-        S_F + S_B factorised, the slip stiffness M = H_ww - H_uwᵀ H_uu⁻¹ H_uw and the normal
-        force's derivative in w at fixed H_uu u + H_uw w, Λ_w = S_B[N, T] - S_B[N, :] X."""
-        return Elimination(self.SF, self.SB, self.iT, self.iN)
-
     def with_eps(self, eps: float) -> "Interface":
-        """The same problem with the regularisation ``eps`` (m), sharing the factorisation and
-        the index caches (none of them depends on ε)."""
-        return self if eps == self.eps else self._variant(("_J0",), eps=float(eps))
+        """The same problem with the regularisation ``eps`` (m), sharing the factorisation's
+        output and the index caches (none of them depends on ε)."""
+        return self if eps == self.eps else self._variant(eps=float(eps))
 
     def with_law(self, law: str) -> "Interface":
-        """The same problem with the friction law ``law``, sharing the factorisation and the
-        index caches."""
-        return self if law == self.law else self._variant((), law=law)
+        """The same problem with the friction law ``law``, sharing the factorisation's output
+        and the index caches."""
+        return self if law == self.law else self._variant(law=law)
 
-    def _variant(self, keep: tuple, **changes) -> "Interface":
+    def _variant(self, **changes) -> "Interface":
         out = replace(self, **changes)
-        out.__dict__.update({k: v for k, v in self.__dict__.items()
-                             if k in _SHARED_CACHES + keep})
+        out.__dict__.update({k: v for k, v in self.__dict__.items() if k in _SHARED_CACHES})
         return out
 
     def norm(self, R) -> float:
-        """The scaled residual |R|/|g_B| (Newton's merit)."""
+        """The scaled residual |R|/|p| (Newton's merit)."""
         return float(np.linalg.norm(R) / self.f_scale)
 
     def state(self, z) -> tuple:
         """The branch partition: slide mask of the w entries and the contact mask λ > 0."""
-        u, w, t = self.split(z)
-        v = self.body_face(u, w)
-        lam = (self.SB @ v - self.gB)[self.iN]
+        w, t = self.split(z)
+        lam = self.normal_force(w)
         s = self.R @ w
         if self.law == "coulomb":
             y = t - self.rho * s
@@ -317,27 +292,83 @@ class Interface:
 
     # ------------------------------------------------------------------ starts
     def tied(self) -> np.ndarray:
-        """The bonded start: w = 0, (S_F + S_B) u = g_B; the stick slips (Kikuchi–Oden) or
-        the friction forces (Coulomb) that carry the bonded shear."""
-        u = self.eliminated.solve(self.gB)
-        rB = self.SB @ u - self.gB
-        qn = rB[self.iT]                                   # the shear the friction must carry
-        t = sla.solve_triangular(self.R, qn, trans="T")    # R: upper triangular (node blocks)
-        w = np.zeros(self.nW)
+        """The bonded start: w = 0; the stick slips (Kikuchi–Oden) or the friction forces
+        (Coulomb) that carry the bonded shear -p_T."""
+        t = sla.solve_triangular(self.R, -self.p[self.iT], trans="T")   # R upper triangular
         if self.law == "coulomb":
-            return np.concatenate([u, w, t])
-        lamT = self.lam_T(rB[self.iN])
+            return np.concatenate([np.zeros(self.nW), t])
+        lamT = self.lam_T(-self.p[self.iN])
         ok = lamT > 0
         s = np.zeros(self.nW)
         s[ok] = -t[ok] * self.eps / (self.nu_F * lamT[ok])
-        w = sla.solve_triangular(self.R, s)
-        return np.concatenate([u, w])
+        return sla.solve_triangular(self.R, s)
 
 
 # ============================================================================== building
+@dataclass
+class Glued:
+    """The two bodies glued into one sparse system (module docstring): its unknowns are
+    ``free_F`` of the foundation (``nF``), the body's free DOFs off the face (``inner``, indices
+    into its free DOFs) and the jump δ on the ``m`` free face DOFs; ``T`` maps them to the body's
+    free DOFs; ``f`` the load; ``keep`` the unknowns of δ in the order of the Schur set and
+    ``order`` the face DOF of each (``keep = nF + inner.size + order``)."""
+
+    K: sp.csr_matrix
+    f: np.ndarray
+    T: sp.csr_matrix
+    nF: int
+    inner: np.ndarray
+    keep: np.ndarray
+    order: np.ndarray
+    structure: Structure
+
+    def fields(self, x, cF, cB, nB) -> tuple:
+        """(U on the foundation's free DOFs, V on the body's) of a glued solution x."""
+        m = self.order.size
+        V = np.empty(nB)
+        V[self.inner] = x[self.nF:self.nF + self.inner.size]
+        V[cB] = x[cF] + x[self.nF + self.inner.size + np.arange(m)]
+        return x[:self.nF], V
+
+
+def _grid_nodes(grid, free, offset: int) -> tuple:
+    """(grid node (k, d), component) of the DOFs ``free`` of a component-major field on
+    ``grid``, the last axis shifted by ``offset``."""
+    comp, node = np.divmod(np.asarray(free, np.int64), grid.n_nodes)
+    nodes = np.stack(np.unravel_index(node, grid.shape), axis=1)
+    nodes[:, -1] += offset
+    return nodes, comp
+
+
+def glue(fnd: ElasticBody, free_F, body: ElasticBody, free_B, fB, cF, cB) -> Glued:
+    """The glued system of both bodies (module docstring; the arguments as of :func:`build`,
+    cF, cB the positions of the free face DOFs in free_F and free_B, face DOF by face DOF)."""
+    KF = fnd.K[free_F][:, free_F].tocsr()
+    KB = body.K[free_B][:, free_B].tocsr()
+    nF, nB, m = free_F.size, free_B.size, cF.size
+    on_face = np.zeros(nB, bool)
+    on_face[cB] = True
+    inner = np.flatnonzero(~on_face)
+    n = nF + inner.size + m
+    jump = nF + inner.size + np.arange(m)
+    T = sp.csr_matrix((np.ones(nB + m), (np.concatenate([inner, cB, cB]),
+                                         np.concatenate([nF + np.arange(inner.size), cF, jump]))),
+                      shape=(nB, n))
+    K = (sp.block_diag((KF, sp.csr_matrix((n - nF, n - nF))), format="csr")
+         + (T.T @ KB @ T)).tocsr()
+    f = T.T @ fB[free_B]
+    nodes_F, comp_F = _grid_nodes(fnd.grid, free_F, 0)
+    nodes_B, comp_B = _grid_nodes(body.grid, free_B, fnd.grid.shape[-1] - 1)
+    nodes = np.concatenate([nodes_F, nodes_B[inner], nodes_B[cB]])
+    comp = np.concatenate([comp_F, comp_B[inner], comp_B[cB]])
+    order = nested_order(nodes[jump]) if fnd.dim == 3 else np.arange(m)
+    return Glued(K=K, f=f, T=T, nF=nF, inner=inner, keep=jump[order], order=order,
+                 structure=Structure(nodes, comp))
+
+
 def build(fnd: ElasticBody, free_F, body: ElasticBody, free_B, fB, *, nu_F, eps, law,
           backend="auto", rho_factor: float = 1.0) -> tuple:
-    """Condense both bodies onto the interface.
+    """Glue both bodies, factorise once and condense onto the interface jump.
 
     Parameters
     ----------
@@ -354,14 +385,16 @@ def build(fnd: ElasticBody, free_F, body: ElasticBody, free_B, fB, *, nu_F, eps,
     backend : str
         The sparse factorisation (:func:`~shellfriction.solvers.linear.factorize`).
     rho_factor : float
-        The Alart–Curnier augmentation ρ relative to the body's mean tangential stiffness.
+        The Alart–Curnier augmentation ρ relative to the mean slip stiffness (diagonal of M per
+        physical slip).
 
     Returns
     -------
     tuple
-        (Interface, FF, FB, face): FF, FB the factorisations (for the recovery of the fields)
-        and face the dict of face index data (``cF``, ``cB``, ``mask`` of the free face DOFs,
-        ``comp``, ``node``, ``nf``).
+        (Interface, G, glued, face): G the factorisation of the glued system and ``glued`` the
+        :class:`Glued` (for the recovery of the fields), face the dict of face index data
+        (``cF``, ``cB``, ``mask`` of the free face DOFs, ``comp``, ``node`` in the order of P,
+        ``nf``).
     """
     t0 = time.perf_counter()
     d = fnd.dim
@@ -378,20 +411,19 @@ def build(fnd: ElasticBody, free_F, body: ElasticBody, free_B, fB, *, nu_F, eps,
         raise ValueError("the two bodies must hold the same interface DOFs")
     cF = np.searchsorted(free_F, faceF[freeF_mask])
     cB = np.searchsorted(free_B, faceB[freeB_mask])
-    KF = fnd.K[free_F][:, free_F].tocsr()
-    KB = body.K[free_B][:, free_B].tocsr()
-    progress.phase("factorisation", f"{KF.shape[0]} + {KB.shape[0]} unknowns")
-    FF = factorize(KF, backend, schur=cF, structure=grid_structure(gF.shape, d, free_F))
-    FB = factorize(KB, backend, schur=cB, structure=grid_structure(gB.shape, d, free_B))
-    SF, SB = FF.schur(copy=False), FB.schur(copy=False)     # read-only views, no copies
-    g = FB.condensed_rhs(fB[free_B])
-    t_schur = time.perf_counter() - t0
-    comp = np.repeat(np.arange(d), nf)[freeF_mask]
-    node = np.tile(np.arange(nf), d)[freeF_mask]
+    glued = glue(fnd, free_F, body, free_B, fB, cF, cB)
+    progress.phase("factorisation", f"{glued.K.shape[0]} unknowns (both bodies glued)")
+    G = factorize(glued.K, backend, schur=glued.keep, structure=glued.structure)
+    P = G.schur(copy=False)                          # read-only view, no copy
+    p = G.condensed_rhs(glued.f)
+    t_fact = time.perf_counter() - t0
+    comp = np.repeat(np.arange(d), nf)[freeF_mask][glued.order]
+    node = np.tile(np.arange(nf), d)[freeF_mask][glued.order]
     iT = np.flatnonzero(comp < m)
     iN = np.flatnonzero(comp == m)
     # order the w entries node by node (the per-node blocks of R contiguous)
     iT = iT[np.lexsort((comp[iT], node[iT]))]
+    iN = iN[np.argsort(node[iN], kind="stable")]
     node_T, comp_T = node[iT], comp[iT]
     # surface metric at the face nodes and its Cholesky factor on the free tangential comps
     S = fnd.chart.surface_chart.at(gF.face("top").grid.points()) if m == 2 else \
@@ -404,13 +436,11 @@ def build(fnd: ElasticBody, free_F, body: ElasticBody, free_B, fB, *, nu_F, eps,
         Rk = np.linalg.cholesky(a[np.ix_(Fc, Fc, [k])][:, :, 0]).T
         R[np.ix_(sel, sel)] = Rk
     area = S.sqrt_a * fnd.face_weights("top")       # Simpson's for q2p1, trapezoid otherwise
-    diag = np.diag(SB)[iT]
+    diag = np.diag(P)[iT]
     rho = rho_factor * float(np.mean(diag / np.diag(R) ** 2)) if iT.size else 1.0
-    f_scale = max(float(np.linalg.norm(g)), 1e-300)
-    I = Interface(SF=SF, SB=SB, gB=g, iT=iT, iN=iN, node_T=node_T, node_N=node[iN],
+    f_scale = max(float(np.linalg.norm(p)), 1e-300)
+    I = Interface(P=P, p=p, iT=iT, iN=iN, node_T=node_T, node_N=node[iN],
                   R=R, area=area, nu_F=float(nu_F), eps=float(eps), law=law, rho=rho,
-                  n_nodes=nf, f_scale=f_scale, timings=dict(schur=t_schur))
+                  n_nodes=nf, f_scale=f_scale, timings=dict(factorisation=t_fact))
     face = dict(cF=cF, cB=cB, mask=freeF_mask, comp=comp, node=node, nf=nf)
-    return I, FF, FB, face
-
-
+    return I, G, glued, face

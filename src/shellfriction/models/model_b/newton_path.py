@@ -62,23 +62,22 @@ def coulomb_to_ko(I: Interface, C: Interface, zc) -> np.ndarray:
     I, C : Interface
         The Kikuchi–Oden and the Coulomb problem of the same case.
     zc : ndarray
-        A solution (u, w, t) of ``C``.
+        A solution (w, t) of ``C``.
 
     Returns
     -------
     ndarray
-        (u, w) for ``I``: the same displacements, and at the stick nodes (|s| < ε) the slip
-        the linear branch needs to carry Coulomb's friction force, s = -t ε/(ν_F λ⁺).
+        The slips w for ``I``: the same, and at the stick nodes (|s| < ε) the slip the linear
+        branch needs to carry Coulomb's friction force, s = -t ε/(ν_F λ⁺).
     """
-    u, w, t = C.split(zc)
-    v = C.body_face(u, w)
-    lamT = C.lam_T((C.SB @ v - C.gB)[C.iN])
+    w, t = C.split(zc)
+    lamT = C.lam_T(C.normal_force(w))
     s = C.R @ w
     stick = C.node_norm(s) < I.eps
     ok = stick & (lamT > 0)
     s = s.copy()
     s[ok] = -t[ok] * I.eps / (I.nu_F * lamT[ok])
-    return np.concatenate([u, sla.solve_triangular(I.R, s)])
+    return sla.solve_triangular(I.R, s)
 
 
 def ko_to_coulomb(C: Interface, K: Interface, zk) -> np.ndarray:
@@ -89,18 +88,17 @@ def ko_to_coulomb(C: Interface, K: Interface, zk) -> np.ndarray:
     C, K : Interface
         The Coulomb and the Kikuchi–Oden problem of the same case.
     zk : ndarray
-        A solution (u, w) of ``K``.
+        A solution (the slips w) of ``K``.
 
     Returns
     -------
     ndarray
-        (u, w, t) for ``C``: the same displacements and slips, and the friction forces of the
-        regularised law, t = -ν_F λ⁺ g_ε(s).
+        (w, t) for ``C``: the same slips, and the friction forces of the regularised law,
+        t = -ν_F λ⁺ g_ε(s).
     """
-    u, w, _ = K.split(zk)
-    v = K.body_face(u, w)
-    t = K.ko(K.R @ w, K.lam_T((K.SB @ v - K.gB)[K.iN]), jacobian=False)[0]
-    return np.concatenate([u, w, t])
+    w, _ = K.split(zk)
+    t = K.ko(K.R @ w, K.lam_T(K.normal_force(w)), jacobian=False)[0]
+    return np.concatenate([w, t])
 
 
 def _failure(message, z, history, stages, diagnosis, iterations) -> ConvergenceError:
@@ -204,7 +202,7 @@ def _solve(I, tol, fast_iter, polish_iter, max_steps, predictor) -> InterfaceSol
     if I.law == "coulomb" and predictor:
         nk = newton_from(other, other.tied(), "tied", fast_iter)
         if nk.converged:
-            z_other = np.concatenate(other.split(nk.x)[:2])
+            z_other = other.split(nk.x)[0]
             nr = newton_from(I, ko_to_coulomb(I, other, nk.x), "from-kikuchi-oden",
                              max(fast_iter, PREDICTOR_ITER))
             if nr.converged:
@@ -224,7 +222,7 @@ def _solve(I, tol, fast_iter, polish_iter, max_steps, predictor) -> InterfaceSol
             history.extend(sc.history)
             stages.extend(sc.stages)
             total += sc.iterations
-            z_other = np.concatenate(other.split(sc.z)[:2])
+            z_other = other.split(sc.z)[0]
             nr = newton_from(I, coulomb_to_ko(I, other, sc.z), "from-coulomb",
                              max(fast_iter, PREDICTOR_ITER))
             if nr.converged:

@@ -14,7 +14,7 @@ import numpy as np
 from ...contact.loads import face_arrays, two_body_loads
 from ...fem.elasticity import ElasticBody
 from ...results.result import Result, SolverInfo
-from .interface import Interface
+from .interface import Glued, Interface
 from .newton_path import InterfaceSolution
 
 
@@ -22,9 +22,10 @@ from .newton_path import InterfaceSolution
 class CondensedSystem:
     """Model B assembled and condensed onto the interface: the foundation ``fnd`` and the body
     ``bdy``, their free DOFs, the body's load vector ``fB`` (full length), the interface problem
-    ``I``, the factorisations ``FF``, ``FB`` of both bodies (:func:`~shellfriction.solvers.
-    linear.factorize`, for the recovery of the fields), the face index data ``face`` (of
-    :func:`~shellfriction.models.model_b.interface.build`) and the assembly's seconds."""
+    ``I``, the factorisation ``G`` of the glued system ``glued`` of both bodies
+    (:func:`~shellfriction.models.model_b.interface.glue`, for the recovery of the fields), the
+    face index data ``face`` (of :func:`~shellfriction.models.model_b.interface.build`) and the
+    assembly's seconds."""
 
     fnd: ElasticBody
     bdy: ElasticBody
@@ -32,8 +33,8 @@ class CondensedSystem:
     free_B: np.ndarray
     fB: np.ndarray
     I: Interface
-    FF: object
-    FB: object
+    G: object
+    glued: Glued
     face: dict
     t_assembly: float
 
@@ -67,8 +68,8 @@ def solver_info(system: CondensedSystem, sol: InterfaceSolution, law: str, t0: f
                       timings=dict(assembly=system.t_assembly, **I.timings, newton=sol.seconds),
                       method=("newton+condensed" if sol.method == "newton+tied"
                               else f"{sol.method}+condensed"),
-                      n_factorisations=2, n_solves=int(system.FF.n_solves + system.FB.n_solves),
-                      linear_solver=system.FF.backend)
+                      n_factorisations=1, n_solves=int(system.G.n_solves),
+                      linear_solver=system.G.backend)
 
 
 def build_result(case: "Case", system: CondensedSystem, sol: InterfaceSolution,
@@ -125,22 +126,24 @@ def _face_shape(fnd: ElasticBody) -> tuple:
 
 
 def _recovered(system: CondensedSystem, z) -> tuple:
-    """The full displacement vectors (U, V) of both bodies from the interface unknowns."""
+    """The full displacement vectors (U, V) of both bodies from the interface unknowns: the
+    glued system's solution for the jump δ = (w, 0)."""
     S = system
-    u, w, _ = S.I.split(z)
-    v = S.I.body_face(u, w)
+    w, _ = S.I.split(z)
+    x = S.G.recover(S.glued.f, S.I.jump(w))
+    uf, vf = S.glued.fields(x, S.face["cF"], S.face["cB"], S.free_B.size)
     U = np.zeros(S.fnd.n_dofs)
-    U[S.free_F] = S.FF.recover(np.zeros(S.free_F.size), u)
+    U[S.free_F] = uf
     V = np.zeros(S.bdy.n_dofs)
-    V[S.free_B] = S.FB.recover(S.fB[S.free_B], v)
+    V[S.free_B] = vf
     return U, V
 
 
 def _friction(I: Interface, z, law: str) -> tuple:
     """(λ on the normal DOFs, the slips s = R w, the friction forces t in the R-frame, q = Rᵀ t
     on the tangential DOFs, the sliding mask of the w entries)."""
-    u, w, t = I.split(z)
-    lam = (I.SB @ I.body_face(u, w) - I.gB)[I.iN]
+    w, t = I.split(z)
+    lam = I.normal_force(w)
     lamT = I.lam_T(lam)
     s = I.R @ w
     if law == "coulomb":
@@ -160,7 +163,7 @@ def _contact(system: CondensedSystem, z, law: str, uF, vB) -> dict:
     nf = face["nf"]
     fshape = _face_shape(fnd)
     lam, s, tq, q, slide = _friction(I, z, law)
-    _, w, _ = I.split(z)
+    w, _ = I.split(z)
 
     def on_face(vals, nodes):
         out = np.zeros(nf)

@@ -191,11 +191,12 @@ def assemble(case: "Case", law: str, linear_solver: str | None = None) -> Conden
     free_F = np.setdiff1d(np.arange(fnd.n_dofs), fixed_dofs(gF, case.ends))
     free_B = np.setdiff1d(np.arange(bdy.n_dofs), body_fixed_dofs(gB, case.ends))
     fB = body_loads(case, bdy)
+    fnd.K, bdy.K                                   # the stiffness matrices, assembled here
     t_asm = time.perf_counter() - t0
-    I, FF, FB, face = build(fnd, free_F, bdy, free_B, fB, nu_F=case.nu_F, eps=case.epsilon,
-                            law=law, backend=linear_solver or case.linear_solver)
-    return CondensedSystem(fnd=fnd, bdy=bdy, free_F=free_F, free_B=free_B, fB=fB, I=I, FF=FF,
-                           FB=FB, face=face, t_assembly=t_asm)
+    I, G, glued, face = build(fnd, free_F, bdy, free_B, fB, nu_F=case.nu_F, eps=case.epsilon,
+                              law=law, backend=linear_solver or case.linear_solver)
+    return CondensedSystem(fnd=fnd, bdy=bdy, free_F=free_F, free_B=free_B, fB=fB, I=I, G=G,
+                           glued=glued, face=face, t_assembly=t_asm)
 
 
 # ============================================================================== the solve

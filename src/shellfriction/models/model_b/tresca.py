@@ -72,24 +72,21 @@ class SlipProblem:
     """The interface problem of an :class:`~shellfriction.models.model_b.interface.Interface`
     ``I`` reduced to the physical slips s = R w for given friction bounds (see the module docstring).
 
-    With H_uu = S_F + S_B (SPD: the foundation is clamped), H_uw = S_B[:, T], H_ww = S_B[T, T]:
-    M = H_ww - H_uwᵀ H_uu⁻¹ H_uw (the slip stiffness, N/m per generalised slip) and
-    A = R⁻ᵀ M R⁻¹ + δ I (per physical slip, δ the spring). ``nodes`` are the interface nodes with
-    tangential DOFs, ``blocks[j]`` the positions (in w and s) of node j's components."""
+    With M = P_TT the slip stiffness of the interface (N/m per generalised slip; both bodies'
+    face displacements eliminated for given slips), A = R⁻ᵀ M R⁻¹ + δ I (per physical slip, δ
+    the spring). ``nodes`` are the interface nodes with tangential DOFs, ``blocks[j]`` the
+    positions (in w and s) of node j's components."""
 
     def __init__(self, I, spring: float = SPRING):
         self.I = I
-        E = I.eliminated                                   # u eliminated (Interface.eliminated)
-        self.cf, M, Lw = E.cf, E.M, E.Lw
-        self.Huw = I.SB[:, I.iT]
         self.Rinv = sla.solve_triangular(I.R, np.eye(I.nW)) if I.nW else np.zeros((0, 0))
-        A0 = self.Rinv.T @ M @ self.Rinv
+        A0 = self.Rinv.T @ I.M @ self.Rinv
         self.A0 = 0.5 * (A0 + A0.T)
         self.a_max = float(np.abs(np.diag(self.A0)).max()) if I.nW else 1.0
         self.nodes = np.unique(I.node_T)
         self.blocks = [np.flatnonzero(I.node_T == k) for k in self.nodes]
         # λ = Λ s + λ₀: the normal force is affine in the slips
-        self.Lam = Lw @ self.Rinv
+        self.Lam = I.Lw @ self.Rinv
         pos = np.full(I.n_nodes, -1)
         pos[I.node_N] = np.arange(I.node_N.size)
         self.row_N = pos[self.nodes]                # the λ entry of each node (-1: none)
@@ -101,29 +98,23 @@ class SlipProblem:
         self.delta = self.spring * self.a_max
         self.A = self.A0 + self.delta * np.eye(self.A0.shape[0])
 
-    def b(self, gB):
-        """The condensed loads on the physical slips for the body's condensed load ``gB``."""
-        return self.Rinv.T @ (gB[self.I.iT] - self.Huw.T @ sla.cho_solve(self.cf, gB))
+    def b(self) -> np.ndarray:
+        """The condensed loads on the physical slips, R⁻ᵀ p_T."""
+        return self.Rinv.T @ self.I.p[self.I.iT]
 
-    def z(self, s, gB) -> np.ndarray:
-        """(u, w) of the slips s: w = R⁻¹ s, u = H_uu⁻¹ (g_B - H_uw w)."""
-        w = self.Rinv @ s
-        return np.concatenate([sla.cho_solve(self.cf, gB - self.Huw @ w), w])
-
-    def normal_force(self, z, gB):
-        """λ on the normal DOFs of the interface unknowns z = (u, w)."""
-        I = self.I
-        return (I.SB @ I.body_face(z[:I.nU], z[I.nU:I.nU + I.nW]) - gB)[I.iN]
+    def w(self, s) -> np.ndarray:
+        """The slips w = R⁻¹ s of the physical slips s."""
+        return self.Rinv @ s
 
     def node_lambda(self, lam) -> np.ndarray:
         """λ per node of ``nodes`` (0 where the node has no normal DOF)."""
         return np.where(self.row_N >= 0, lam[np.maximum(self.row_N, 0)], 0.0)
 
-    def residual(self, g, s, gB, eps: float = 0.0):
+    def residual(self, g, s, eps: float = 0.0):
         """Φ(g) = g - ν_F λ⁺(s) and its generalised Jacobian on the branch partition of the
         Tresca solution s of the bounds g (see the module docstring)."""
         I = self.I
-        lam = self.node_lambda(self.normal_force(self.z(s, gB), gB))
+        lam = self.node_lambda(I.normal_force(self.w(s)))
         Phi = g - I.nu_F * np.maximum(lam, 0.0)
         nW, N = s.size, self.nodes.size
         D = np.zeros((nW, nW))
@@ -162,10 +153,10 @@ class SlipProblem:
         """|s_k| per node of :attr:`nodes`."""
         return np.array([np.linalg.norm(s[bl]) for bl in self.blocks])
 
-    def solve(self, g, gB, eps: float = 0.0, tol: float = 1e-9):
-        """The minimiser s of the module docstring's problem for bounds g (per node), loads gB
-        and ε (0: exact Coulomb/Tresca), and the interior-point record."""
-        A, b = self.A, self.b(gB)
+    def solve(self, g, eps: float = 0.0, tol: float = 1e-9):
+        """The minimiser s of the module docstring's problem for bounds g (per node) and ε (0:
+        exact Coulomb/Tresca), and the interior-point record."""
+        A, b = self.A, self.b()
         nW = A.shape[0]
         on = np.flatnonzero(g > 1e-14 * max(float(g.max()), 1e-300))
         dims = [1 + self.blocks[j].size for j in on]
@@ -257,11 +248,11 @@ def fixed_point(I, polish, *, z_start=None, g0=None, eps: float = 0.0, max_steps
     I : Interface
         The condensed interface problem (:mod:`shellfriction.models.model_b.interface`).
     polish : callable
-        ``polish(z0) -> NewtonResult``: the exact Newton method from z0 (layout of ``I``: (u, w)
-        or (u, w, t)).
+        ``polish(z0) -> NewtonResult``: the exact Newton method from z0 (layout of ``I``: w or
+        (w, t)).
     z_start, g0 : ndarray, optional
-        The start: the bounds ``g0`` (per node), or ν_F λ⁺ of ``z_start`` ((u, w)), or of the
-        bonded solution.
+        The start: the bounds ``g0`` (per node), or ν_F λ⁺ of the slips ``z_start`` (w), or of
+        the bonded solution.
     eps : float
         The Tresca problem: 0 exact Coulomb, > 0 Kikuchi–Oden's Huber function.
     max_steps : int
@@ -281,13 +272,12 @@ def fixed_point(I, polish, *, z_start=None, g0=None, eps: float = 0.0, max_steps
     """
     t0 = time.perf_counter()
     P = P if P is not None else SlipProblem(I, spring)
-    gB = I.gB
     out = FixedPoint(None)
     g = _start_bounds(I, P, z_start, g0)
 
     def evaluate(gg):
-        ss, rec = P.solve(gg, gB, eps)
-        Phi, J = P.residual(gg, ss, gB, eps)
+        ss, rec = P.solve(gg, eps)
+        Phi, J = P.residual(gg, ss, eps)
         return ss, rec, Phi, J
 
     def finish(message):
@@ -308,14 +298,14 @@ def fixed_point(I, polish, *, z_start=None, g0=None, eps: float = 0.0, max_steps
             #                               allows, or no tenfold progress in 15 steps
         ns = P.slip_norms(s)
         stick = _stick_set(ns, eps)
-        zf = _full(I, P.z(s, gB), gB)
+        zf = _full(I, P.w(s))
         out.z_last = zf
         step = dict(step=k, ipm_iterations=rec.iterations, ipm_residual=rec.residual,
                     change=change, stick_nodes=len(stick), spring=P.spring,
                     merit=I.norm(I.residual(zf, jacobian=False)[0]))
         if change < 1e-8 and not stick and probe is None:
             probe = float(ns.max())
-            if _spring_holds(P, s, gB):
+            if _spring_holds(P, s):
                 out.diagnosis = diagnose(P, s, g, rigid_sliding=True)
                 out.steps.append(step)
                 return finish("the fixed point on the friction bounds ends in rigid sliding "
@@ -350,12 +340,12 @@ def fixed_point(I, polish, *, z_start=None, g0=None, eps: float = 0.0, max_steps
 
 
 def _start_bounds(I, P: SlipProblem, z_start, g0) -> np.ndarray:
-    """The first bounds: ``g0``, or ν_F λ⁺ of ``z_start`` ((u, w)), or of the bonded solution."""
+    """The first bounds: ``g0``, or ν_F λ⁺ of the slips ``z_start`` (w), or of the bonded
+    solution (w = 0)."""
     if g0 is not None:
         return np.asarray(g0, float)
-    if z_start is None:
-        z_start = np.concatenate([sla.cho_solve(P.cf, I.gB), np.zeros(I.nW)])
-    return P.bounds(P.normal_force(z_start, I.gB))
+    w = np.zeros(I.nW) if z_start is None else z_start
+    return P.bounds(I.normal_force(w))
 
 
 def _stick_set(ns, eps: float) -> tuple:
@@ -373,13 +363,13 @@ def _polish_wanted(stick, prev_stick, change, trigger, last_polish) -> bool:
     return (stick == prev_stick or change < trigger) and not failed_here
 
 
-def _spring_holds(P: SlipProblem, s, gB) -> bool:
+def _spring_holds(P: SlipProblem, s) -> bool:
     """Whether a fixed point without stick node is held by the regularising spring alone: with
     the friction forces t = b - A s of its Tresca solution fixed, the slips of the linear
     problem with the spring divided by 100 grow tenfold or more (the rigid sliding mode
     diverges as the spring vanishes)."""
-    t_fr = P.b(gB) - P.A @ s
-    s_soft = np.linalg.solve(P.A0 + 0.01 * P.delta * np.eye(P.A0.shape[0]), P.b(gB) - t_fr)
+    t_fr = P.b() - P.A @ s
+    s_soft = np.linalg.solve(P.A0 + 0.01 * P.delta * np.eye(P.A0.shape[0]), P.b() - t_fr)
     return float(P.slip_norms(s_soft).max()) > 10.0 * float(P.slip_norms(s).max())
 
 
@@ -410,11 +400,9 @@ def _bounds_step(g, Phi, J, evaluate) -> tuple:
     return kind, state
 
 
-def _full(I, z, gB) -> np.ndarray:
-    """The interface unknowns of ``I`` from (u, w): for Coulomb the friction forces t that the
-    body's tangential equations need, t = R⁻ᵀ (r_B)_T."""
+def _full(I, w) -> np.ndarray:
+    """The interface unknowns of ``I`` from the slips w: for Coulomb with the friction forces t
+    that the body's tangential equations need, t = R⁻ᵀ (r_B)_T."""
     if I.law != "coulomb":
-        return z
-    v = I.body_face(z[:I.nU], z[I.nU:])
-    rT = (I.SB @ v - gB)[I.iT]
-    return np.concatenate([z, sla.solve_triangular(I.R, rT, trans="T")])
+        return w
+    return np.concatenate([w, sla.solve_triangular(I.R, I.shear(w), trans="T")])
