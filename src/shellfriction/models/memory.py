@@ -16,10 +16,10 @@ DOFs, m the contact DOFs (2D: m = 2 N2; 3D: m = 3 N1 N2) and N3b = N3_body:
   in 2D and ~ n^(4/3) in 3D: ``C_FILL`` times that (fitted; Model B: both bodies).
 * ``dense Schur/condensed matrices``: the contact face makes dense m x m blocks: the root front
   of the factorisation (the Schur complement), its copies and the cone QP's matrices:
-  ``C_DENSE · 8 m²`` (fitted; Model B: both bodies' 2N2 x 2N2 Schur complements).
-* ``dense Newton Jacobian``: Model B's condensed semismooth Newton forms dense 3N2 x 3N2
-  Jacobians and the 2N2 x 3N2 blocks they are stacked from: ``C_DENSE · 8 (3 N2)²`` (the same
-  coefficient as its Schur term: both scale as N2², the measurements cannot tell them apart).
+  ``C_DENSE · 8 m²`` (fitted; Model B: the glued factorisation's m x m Schur complement on the
+  interface jump and its blocks, counted, times a fitted ``C_DENSE``).
+* ``dense Newton Jacobian``: Model B's semismooth Newton on the slips forms dense nW x nW
+  Jacobians (2 nW x 2 nW for Coulomb) and the LU's copy: counted, times the same ``C_DENSE``.
 * ``fields/results``: the solution, positions and Cartesian fields of the Result (counted:
   ``C_FIELDS`` = 48 bytes per node and component).
 
@@ -27,7 +27,7 @@ plus ``BASELINE`` (the interpreter with numpy, scipy and the package imported, m
 which :func:`check_memory` does not count against the available memory (it is in use already).
 The coefficients are fitted to the peak RSS of a fresh process per case solved with the default
 options (``benchmarks/memory_calibration.py``; its table: ``benchmarks/memory_calibration.txt``):
-the estimate is 0.92–1.07 of the measurement on the 2D calibration grids and 0.93–1.08 in 3D
+the estimate is 0.92–1.07 of the measurement on the 2D calibration grids and 0.93–1.04 in 3D
 (9 x 21 x 7 to 33 x 129 x 33 for Model A, to 21 x 81 x 21 x 5 for Model B), and
 ``tests/test_resources.py`` re-measures the cheap grids, so a change of the solvers' memory
 beyond that shows up there. Not modelled: other linear solvers and Model A's non-default cone backends.
@@ -61,11 +61,10 @@ C_ASSEMBLY = {("shell", 2): 2795.0, ("two-body", 2): 3141.0, ("shell", 3): 21984
 #: bytes per n log2 n (2D) or n^(4/3) (3D) of the sparse factors, by (model, dim) (fitted)
 C_FILL = {("shell", 2): 85.63, ("two-body", 2): 58.15, ("shell", 3): 84.87}
 #: dense float64 copies of the contact block, by (model, dim) (fitted): m x m, m the contact
-#: DOFs, for Model A; for Model B the same number of 2N2 x 2N2 (Schur) and 3N2 x 3N2 (Newton)
-#: copies (they scale alike, the measurements cannot tell them apart); 3D Model B: the fraction
-#: of its counted dense arrays (see :func:`_two_body_3d`) held at the peak
-C_DENSE = {("shell", 2): 6.723, ("two-body", 2): 1.642, ("shell", 3): 5.051,
-           ("two-body", 3): 0.890}
+#: DOFs, for Model A; for Model B the fraction of its counted dense arrays (see
+#: :func:`_two_body_3d`) held at the peak
+C_DENSE = {("shell", 2): 6.723, ("two-body", 2): 1.146, ("shell", 3): 5.051,
+           ("two-body", 3): 1.116}
 #: bytes per node of the fields kept in the Result (counted: 6 float64 fields of d components
 #: in d dimensions, 48 d bytes)
 C_FIELDS = 48.0
@@ -229,17 +228,19 @@ def _shell_3d(case: Case) -> MemoryEstimate:
 @register_estimator("two-body", dim=2)
 def _two_body_2d(case: Case) -> MemoryEstimate:
     """Both bodies glued into one factorisation with the interface jump as its Schur set
-    (:mod:`~shellfriction.models.model_b.interface`): the fill of its nF + nB unknowns, the
-    dense 2N2 x 2N2 series stiffness P and the N2 x N2 Newton blocks."""
+    (:mod:`~shellfriction.models.model_b.interface`): the fill of its nF + nB unknowns and the
+    dense arrays of :func:`_two_body_3d` with q = N2 interface nodes (m = 2q face DOFs, nW = nN
+    = q)."""
     N2, N3, N3b = case.N2, case.N3, case.N3_body
     cells = (N2 - 1) * (N3 - 1) + (N2 - 1) * (N3b - 1)
     n = 2 * N2 * (N3 - 1) + 2 * N2 * N3b      # free foundation DOFs, body DOFs (glued)
-    m = 2 * N2
+    m, nW = 2 * N2, N2
+    step = (2 if case.friction_law == "coulomb" else 1) * nW
     k = ("two-body", 2)
     items = {"assembly": C_ASSEMBLY[k] * cells,
              "sparse factor fill": C_FILL[k] * _nlogn(n),
-             "dense Schur/condensed matrices": C_DENSE[k] * 8.0 * m * m,
-             "dense Newton Jacobian": C_DENSE[k] * 8.0 * (3 * N2) ** 2,
+             "dense Schur/condensed matrices": C_DENSE[k] * 8.0 * (m * m + 3 * nW * nW),
+             "dense Newton Jacobian": C_DENSE[k] * 8.0 * 3 * step * step,
              "fields/results": 2 * C_FIELDS * N2 * (N3 + N3b)}
     return MemoryEstimate(model="two-body", grid=(N2, N3, N3b),
                           grid_names=("N2", "N3", "N3_body"), items=items)
