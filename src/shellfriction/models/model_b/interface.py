@@ -366,6 +366,25 @@ def glue(fnd: ElasticBody, free_F, body: ElasticBody, free_B, fB, cF, cB) -> Glu
                  structure=Structure(nodes, comp))
 
 
+def metric_factor(a, node_T, comp_T) -> np.ndarray:
+    """R (nW × nW, block-diagonal, upper triangular): per node the Cholesky factor Rᵀ R of the
+    surface metric ``a`` (m × m × nodes) on its free tangential components, for w entries
+    ordered node by node (``node_T``, ``comp_T``); batched over the nodes with the same number
+    of free components."""
+    nW = node_T.size
+    R = np.zeros((nW, nW))
+    if not nW:
+        return R
+    first = np.flatnonzero(np.r_[True, node_T[1:] != node_T[:-1]])
+    count = np.diff(np.r_[first, nW])
+    for c in np.unique(count):
+        idx = first[count == c][:, None] + np.arange(c)           # (nodes, c) w entries
+        Fc, k = comp_T[idx], node_T[idx[:, 0]]
+        L = np.linalg.cholesky(a[Fc[:, :, None], Fc[:, None, :], k[:, None, None]])
+        R[idx[:, :, None], idx[:, None, :]] = np.swapaxes(L, 1, 2)
+    return R
+
+
 def build(fnd: ElasticBody, free_F, body: ElasticBody, free_B, fB, *, nu_F, eps, law,
           backend="auto", rho_factor: float = 1.0) -> tuple:
     """Glue both bodies, factorise once and condense onto the interface jump.
@@ -428,13 +447,7 @@ def build(fnd: ElasticBody, free_F, body: ElasticBody, free_B, fB, *, nu_F, eps,
     # surface metric at the face nodes and its Cholesky factor on the free tangential comps
     S = fnd.chart.surface_chart.at(gF.face("top").grid.points()) if m == 2 else \
         fnd.chart.surface_chart.at(gF.x2[None])
-    a = S.a
-    R = np.zeros((iT.size, iT.size))
-    for k in np.unique(node_T):
-        sel = np.flatnonzero(node_T == k)
-        Fc = comp_T[sel]
-        Rk = np.linalg.cholesky(a[np.ix_(Fc, Fc, [k])][:, :, 0]).T
-        R[np.ix_(sel, sel)] = Rk
+    R = metric_factor(S.a, node_T, comp_T)
     area = S.sqrt_a * fnd.face_weights("top")       # Simpson's for q2p1, trapezoid otherwise
     diag = np.diag(P)[iT]
     rho = rho_factor * float(np.mean(diag / np.diag(R) ** 2)) if iT.size else 1.0

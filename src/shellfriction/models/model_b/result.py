@@ -10,6 +10,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg as sla
 
 from ...contact.loads import face_arrays, two_body_loads
 from ...fem.elasticity import ElasticBody
@@ -204,22 +205,12 @@ def _tangential(system: CondensedSystem, wv, tq, fshape) -> dict:
     nf = face["nf"]
     S = fnd.chart.surface_chart.at(fnd.grid.face("top").grid.points() if m == 2
                                    else fnd.grid.x2[None])
-    # t is given in the R-frame: Cartesian t_vec = Σ t_R e_R with orthonormal frame vectors
-    # E = ∂σ R⁻¹; the components along e_α follow
-    tv = np.zeros((m, nf))
-    Rn = np.zeros((m, m, nf))
-    for k in np.unique(I.node_T):
-        sel = np.flatnonzero(I.node_T == k)
-        cs = face["comp"][I.iT][sel]
-        Rn[np.ix_(cs, cs, [k])] = I.R[np.ix_(sel, sel)][:, :, None]
-        tv[cs, k] = tq[sel]
+    # t is given in the R-frame: with the orthonormal frame vectors E = ∂σ R⁻¹ per node, the
+    # Cartesian t_vec = E t = ∂σ (R⁻¹ t): one triangular solve with the block-diagonal R
+    y = np.zeros((m, nf))
+    y[face["comp"][I.iT], I.node_T] = sla.solve_triangular(I.R, tq, check_finite=False)
     slip_cart = np.einsum("iAn,An->in", S.dsig, wv)
-    t_cart = np.zeros_like(slip_cart)
-    for k in range(nf):
-        act = np.flatnonzero(np.abs(np.diag(Rn[:, :, k])) > 0)
-        if act.size:
-            E = S.dsig[:, act, k] @ np.linalg.inv(Rn[np.ix_(act, act, [k])][:, :, 0])
-            t_cart[:, k] = E @ tv[act, k]
+    t_cart = np.einsum("iAn,An->in", S.dsig, y)
     out = {}
     for c, name in ((m - 1, "traction"), (0, "traction_T1"))[:m]:
         e = S.dsig[:, c] / np.sqrt(S.a[c, c])
