@@ -60,7 +60,9 @@ def test_huge_grids_are_refused_fast_before_any_allocation(grid, model, no_alloc
     case = Case(**grid)
     est = resources.estimate_memory(case, model)
     avail, source = resources.available_memory()
-    assert est.bytes > 64 * 2**30                          # far beyond any workstation
+    # beyond most workstations (Model B at 20001 x 3 needs 37 GiB since its glued
+    # factorisation holds one interface Schur complement; Model A and the other grid > 64 GiB)
+    assert est.bytes > 32 * 2**30
     if avail >= est.additional:                             # pragma: no cover - a huge machine
         pytest.skip(f"this machine has {avail / 2**30:.0f} GiB")
     with pytest.raises(ResourceError) as ei:
@@ -85,7 +87,10 @@ def test_the_dense_contact_block_dominates_a_long_thin_grid():
     assert name == "dense Schur/condensed matrices"
     assert b >= 8 * 40002**2                                # at least one dense copy
     est_b = resources.estimate_memory(Case(N2=20001, N3=3), "two-body")
-    assert est_b.items["dense Newton Jacobian"] >= 8 * 60003**2
+    name, b = est_b.largest()
+    assert name == "dense Schur/condensed matrices"
+    assert b >= 8 * 40002**2                                # the interface jump's P
+    assert est_b.items["dense Newton Jacobian"] >= 8 * 20001**2   # one step of the slips
 
 
 def test_refused_under_an_address_space_limit_in_a_fresh_process():

@@ -76,7 +76,7 @@ def test_benchmark_hard_cases_and_pair():
     assert all(getattr(c, k) == v for c in sliding for k, v in bench.SLIDING.items())
     r = bench.measure_pair(Case(N2=31, N3=9, N3_body=5).to_dict(), 1, 150.0, True)
     assert r["B_status"] == "converged" and r["ratio"] == r["B_wall"] / r["A_wall"]
-    assert r["B_schur"] > 0 and r["B_newton"] > 0 and r["profile_B"]["top"]
+    assert r["B_factorisation"] > 0 and r["B_newton"] > 0 and r["profile_B"]["top"]
 
 
 def test_study_runs_through_the_dask_address_and_the_cli(tmp_path):
