@@ -213,14 +213,14 @@ class Interface:
         w, t = self.split(z)
         lam = self.normal_force(w)
         lamT = self.lam_T(lam)
-        s = self.R @ w
+        s = self.Rs @ w
         if self.law == "coulomb":
             r = self.nu_F * np.maximum(lamT, 0.0)
             P, D, dr, _ = self.disk(t - self.rho * s, r, jacobian)
             tq = t
         else:
             tq, dt_ds, dt_dl, _ = self.ko(s, lamT, jacobian)
-        Rw = self.shear(w) - self.R.T @ tq
+        Rw = self.shear(w) - self.Rs.T @ tq
         R = np.concatenate([Rw, t - P]) if self.law == "coulomb" else Rw
         if not jacobian:
             return R, None
@@ -246,7 +246,10 @@ class Interface:
             add_sparse(J, nW, 0, self.rho * (D @ self.Rs))
             return J
         coef = (self.Rs.T @ dt_dl) * has
-        J = self.M - coef[:, None] * self.Lw[lam_row]
+        J = np.empty_like(self.M)
+        for k in range(0, nW, 256):         # a few rows at a time: no nW x nW temporaries
+            sl = slice(k, k + 256)
+            np.subtract(self.M[sl], coef[sl, None] * self.Lw[lam_row[sl]], out=J[sl])
         add_sparse(J, 0, 0, -(self.Rs.T @ dt_ds @ self.Rs))
         return J
 
@@ -282,7 +285,7 @@ class Interface:
         """The branch partition: slide mask of the w entries and the contact mask λ > 0."""
         w, t = self.split(z)
         lam = self.normal_force(w)
-        s = self.R @ w
+        s = self.Rs @ w
         if self.law == "coulomb":
             y = t - self.rho * s
             slide = self.node_norm(y) > self.nu_F * np.maximum(self.lam_T(lam), 0.0)
