@@ -27,8 +27,8 @@ plus ``BASELINE`` (the interpreter with numpy, scipy and the package imported, m
 which :func:`check_memory` does not count against the available memory (it is in use already).
 The coefficients are fitted to the peak RSS of a fresh process per case solved with the default
 options (``benchmarks/memory_calibration.py``; its table: ``benchmarks/memory_calibration.txt``):
-the estimate is 0.92–1.07 of the measurement on the 2D calibration grids and 0.93–1.04 in 3D
-(9 x 21 x 7 to 33 x 129 x 33 for Model A, to 21 x 81 x 21 x 5 for Model B), and
+the estimate is 0.92–1.07 of the measurement on the 2D calibration grids and 0.93–1.05 in 3D
+(9 x 21 x 7 to 33 x 129 x 33 for Model A, to 33 x 129 x 33 x 5 for Model B), and
 ``tests/test_resources.py`` re-measures the cheap grids, so a change of the solvers' memory
 beyond that shows up there. Not modelled: other linear solvers and Model A's non-default cone backends.
 
@@ -64,7 +64,7 @@ C_FILL = {("shell", 2): 85.63, ("two-body", 2): 58.15, ("shell", 3): 84.87}
 #: DOFs, for Model A; for Model B the fraction of its counted dense arrays (see
 #: :func:`_two_body_3d`) held at the peak
 C_DENSE = {("shell", 2): 6.723, ("two-body", 2): 1.146, ("shell", 3): 5.051,
-           ("two-body", 3): 1.116}
+           ("two-body", 3): 1.186}
 #: bytes per node of the fields kept in the Result (counted: 6 float64 fields of d components
 #: in d dimensions, 48 d bytes)
 C_FIELDS = 48.0
