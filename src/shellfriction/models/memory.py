@@ -62,7 +62,7 @@ C_ASSEMBLY = {("shell", 2): 2795.0, ("two-body", 2): 3141.0, ("shell", 3): 21984
 C_FILL = {("shell", 2): 85.63, ("two-body", 2): 58.15, ("shell", 3): 84.87}
 #: dense float64 copies of the contact block, by (model, dim) (fitted): m x m, m the contact
 #: DOFs, for Model A; for Model B the fraction of its counted dense arrays (see
-#: :func:`_two_body_3d`) held at the peak
+#: :func:`_interface_arrays`) held at the peak
 C_DENSE = {("shell", 2): 6.723, ("two-body", 2): 1.146, ("shell", 3): 5.051,
            ("two-body", 3): 1.186}
 #: bytes per node of the fields kept in the Result (counted: 6 float64 fields of d components
@@ -225,22 +225,30 @@ def _shell_3d(case: Case) -> MemoryEstimate:
                           items=items, dim=3)
 
 
+def _interface_arrays(case: Case, q: int, d: int, coef: float) -> dict:
+    """Model B's dense interface arrays on q interface nodes in d dimensions (m = d q face DOFs,
+    nW = (d - 1) q slips, nN = q normal DOFs), counted and times ``coef``: the series
+    stiffness P (m²), its blocks M (nW²) and Λ (nN nW), the metric factor R (nW²), and the
+    Newton step (its dense system, the LU's copy and one temporary: nW unknowns with
+    Kikuchi-Oden, 2 nW with Coulomb)."""
+    m, nW, nN = d * q, (d - 1) * q, q
+    step = (2 if case.friction_law == "coulomb" else 1) * nW
+    return {"dense Schur/condensed matrices": coef * 8.0 * (m * m + 2 * nW * nW + nN * nW),
+            "dense Newton Jacobian": coef * 8.0 * 3 * step * step}
+
+
 @register_estimator("two-body", dim=2)
 def _two_body_2d(case: Case) -> MemoryEstimate:
     """Both bodies glued into one factorisation with the interface jump as its Schur set
     (:mod:`~shellfriction.models.model_b.interface`): the fill of its nF + nB unknowns and the
-    dense arrays of :func:`_two_body_3d` with q = N2 interface nodes (m = 2q face DOFs, nW = nN
-    = q)."""
+    dense arrays of :func:`_interface_arrays` on its N2 interface nodes."""
     N2, N3, N3b = case.N2, case.N3, case.N3_body
     cells = (N2 - 1) * (N3 - 1) + (N2 - 1) * (N3b - 1)
     n = 2 * N2 * (N3 - 1) + 2 * N2 * N3b      # free foundation DOFs, body DOFs (glued)
-    m, nW = 2 * N2, N2
-    step = (2 if case.friction_law == "coulomb" else 1) * nW
     k = ("two-body", 2)
     items = {"assembly": C_ASSEMBLY[k] * cells,
              "sparse factor fill": C_FILL[k] * _nlogn(n),
-             "dense Schur/condensed matrices": C_DENSE[k] * 8.0 * (m * m + 3 * nW * nW),
-             "dense Newton Jacobian": C_DENSE[k] * 8.0 * 3 * step * step,
+             **_interface_arrays(case, N2, 2, C_DENSE[k]),
              "fields/results": 2 * C_FIELDS * N2 * (N3 + N3b)}
     return MemoryEstimate(model="two-body", grid=(N2, N3, N3b),
                           grid_names=("N2", "N3", "N3_body"), items=items)
@@ -249,24 +257,16 @@ def _two_body_2d(case: Case) -> MemoryEstimate:
 @register_estimator("two-body", dim=3)
 def _two_body_3d(case: Case) -> MemoryEstimate:
     """Both 3D bodies glued into one factorisation with the interface jump as its Schur set
-    (the factor coefficient is Model A's 3D one), and the dense interface arrays the solve
-    holds, counted (q = N1 N2 interface nodes; m = 3q face DOFs, nW = 2q slips, nN = q normal
-    DOFs): the series stiffness P (the root front, m²), its blocks M (nW²) and Λ (nN nW), the
-    metric factor R (nW²) and the Newton step (its dense system, the LU's copy and one
-    temporary of its size: nW unknowns with Kikuchi-Oden, 2 nW with Coulomb), times the
-    fraction of them held at once at the peak (``C_DENSE``, fitted)."""
+    (the factor coefficient is Model A's 3D one), and the dense interface arrays of
+    :func:`_interface_arrays` on its N1 N2 interface nodes, times the fraction of them held at
+    once at the peak (``C_DENSE``, fitted)."""
     N1, N2, N3, N3b = case.N1, case.N2, case.N3, case.N3_body
     cells = (N1 - 1) * (N2 - 1) * ((N3 - 1) + (N3b - 1))
     n = 3 * N1 * N2 * (N3 - 1) + 3 * N1 * N2 * N3b
-    q = N1 * N2
-    m, nW, nN = 3 * q, 2 * q, q
-    step = (2 if case.friction_law == "coulomb" else 1) * nW
-    kA, kB = ("shell", 3), ("two-body", 3)
+    kA = ("shell", 3)
     items = {"assembly": C_ASSEMBLY[kA] * cells,
              "sparse factor fill": C_FILL[kA] * n ** (4.0 / 3.0),
-             "dense Schur/condensed matrices": C_DENSE[kB] * 8.0 * (m * m + 2 * nW * nW
-                                                                + nN * nW),
-             "dense Newton Jacobian": C_DENSE[kB] * 8.0 * 3 * step * step,
+             **_interface_arrays(case, N1 * N2, 3, C_DENSE[("two-body", 3)]),
              "fields/results": 3 * C_FIELDS * N1 * N2 * (N3 + N3b)}
     return MemoryEstimate(model="two-body", grid=(N1, N2, N3, N3b),
                           grid_names=("N1", "N2", "N3", "N3_body"), items=items, dim=3)

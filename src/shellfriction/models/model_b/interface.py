@@ -58,7 +58,7 @@ import scipy.sparse as sp
 from ...fem.elasticity import ElasticBody
 from ...infra import progress
 from ...solvers.linear.base import Structure, nested_order
-from ...solvers.linear.factorize import factorize
+from ...solvers.linear.factorize import factorize, grid_structure
 from .step import add_sparse
 
 LAWS = ("kikuchi-oden", "coulomb")
@@ -138,6 +138,11 @@ class Interface:
     def shear(self, w) -> np.ndarray:
         """(r_B)_T = M w - p_T: the body's tangential face force, which friction must carry."""
         return self.M @ w - self.p[self.iT]
+
+    def carried(self, w) -> np.ndarray:
+        """The friction forces t = R⁻ᵀ (r_B)_T that carry the body's tangential face force at
+        the slips w (what the body's tangential equations need)."""
+        return sla.solve_triangular(self.R, self.shear(w), trans="T")   # R upper triangular
 
     def node_norm(self, x):
         """|x| per w-group (the node's tangential vector), broadcast back to the entries."""
@@ -297,7 +302,7 @@ class Interface:
     def tied(self) -> np.ndarray:
         """The bonded start: w = 0; the stick slips (Kikuchi–Oden) or the friction forces
         (Coulomb) that carry the bonded shear -p_T."""
-        t = sla.solve_triangular(self.R, -self.p[self.iT], trans="T")   # R upper triangular
+        t = self.carried(np.zeros(self.nW))
         if self.law == "coulomb":
             return np.concatenate([np.zeros(self.nW), t])
         lamT = self.lam_T(-self.p[self.iN])
@@ -311,36 +316,22 @@ class Interface:
 @dataclass
 class Glued:
     """The two bodies glued into one sparse system (module docstring): its unknowns are
-    ``free_F`` of the foundation (``nF``), the body's free DOFs off the face (``inner``, indices
-    into its free DOFs) and the jump δ on the ``m`` free face DOFs; ``T`` maps them to the body's
-    free DOFs; ``f`` the load; ``keep`` the unknowns of δ in the order of the Schur set and
-    ``order`` the face DOF of each (``keep = nF + inner.size + order``)."""
+    ``free_F`` of the foundation (``nF``), the body's free DOFs off the face and the jump δ on
+    the free face DOFs; ``T`` maps them to the body's free DOFs (v = u + δ on the face); ``f``
+    the load; ``keep`` the unknowns of δ in the order of the Schur set and ``order`` the face
+    DOF of each."""
 
     K: sp.csr_matrix
     f: np.ndarray
     T: sp.csr_matrix
     nF: int
-    inner: np.ndarray
     keep: np.ndarray
     order: np.ndarray
     structure: Structure
 
-    def fields(self, x, cF, cB, nB) -> tuple:
-        """(U on the foundation's free DOFs, V on the body's) of a glued solution x."""
-        m = self.order.size
-        V = np.empty(nB)
-        V[self.inner] = x[self.nF:self.nF + self.inner.size]
-        V[cB] = x[cF] + x[self.nF + self.inner.size + np.arange(m)]
-        return x[:self.nF], V
-
-
-def _grid_nodes(grid, free, offset: int) -> tuple:
-    """(grid node (k, d), component) of the DOFs ``free`` of a component-major field on
-    ``grid``, the last axis shifted by ``offset``."""
-    comp, node = np.divmod(np.asarray(free, np.int64), grid.n_nodes)
-    nodes = np.stack(np.unravel_index(node, grid.shape), axis=1)
-    nodes[:, -1] += offset
-    return nodes, comp
+    def fields(self, x) -> tuple:
+        """(U on the foundation's free DOFs, V = T x on the body's) of a glued solution x."""
+        return x[:self.nF], self.T @ x
 
 
 def glue(fnd: ElasticBody, free_F, body: ElasticBody, free_B, fB, cF, cB) -> Glued:
@@ -360,12 +351,13 @@ def glue(fnd: ElasticBody, free_F, body: ElasticBody, free_B, fB, cF, cB) -> Glu
     K = (sp.block_diag((KF, sp.csr_matrix((n - nF, n - nF))), format="csr")
          + (T.T @ KB @ T)).tocsr()
     f = T.T @ fB[free_B]
-    nodes_F, comp_F = _grid_nodes(fnd.grid, free_F, 0)
-    nodes_B, comp_B = _grid_nodes(body.grid, free_B, fnd.grid.shape[-1] - 1)
-    nodes = np.concatenate([nodes_F, nodes_B[inner], nodes_B[cB]])
-    comp = np.concatenate([comp_F, comp_B[inner], comp_B[cB]])
+    sF = grid_structure(fnd.grid.shape, fnd.dim, free_F)
+    sB = grid_structure(body.grid.shape, fnd.dim, free_B)
+    nodes_B = sB.nodes + np.eye(fnd.dim, dtype=np.int64)[-1] * (fnd.grid.shape[-1] - 1)
+    nodes = np.concatenate([sF.nodes, nodes_B[inner], nodes_B[cB]])   # the body on top
+    comp = np.concatenate([sF.component, sB.component[inner], sB.component[cB]])
     order = nested_order(nodes[jump]) if fnd.dim == 3 else np.arange(m)
-    return Glued(K=K, f=f, T=T, nF=nF, inner=inner, keep=jump[order], order=order,
+    return Glued(K=K, f=f, T=T, nF=nF, keep=jump[order], order=order,
                  structure=Structure(nodes, comp))
 
 
@@ -445,7 +437,6 @@ def build(fnd: ElasticBody, free_F, body: ElasticBody, free_B, fB, *, nu_F, eps,
     iN = np.flatnonzero(comp == m)
     # order the w entries node by node (the per-node blocks of R contiguous)
     iT = iT[np.lexsort((comp[iT], node[iT]))]
-    iN = iN[np.argsort(node[iN], kind="stable")]
     node_T, comp_T = node[iT], comp[iT]
     # surface metric at the face nodes and its Cholesky factor on the free tangential comps
     S = fnd.chart.surface_chart.at(gF.face("top").grid.points()) if m == 2 else \

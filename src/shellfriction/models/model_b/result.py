@@ -132,7 +132,7 @@ def _recovered(system: CondensedSystem, z) -> tuple:
     S = system
     w, _ = S.I.split(z)
     x = S.G.recover(S.glued.f, S.I.jump(w))
-    uf, vf = S.glued.fields(x, S.face["cF"], S.face["cB"], S.free_B.size)
+    uf, vf = S.glued.fields(x)
     U = np.zeros(S.fnd.n_dofs)
     U[S.free_F] = uf
     V = np.zeros(S.bdy.n_dofs)

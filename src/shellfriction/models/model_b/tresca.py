@@ -401,8 +401,6 @@ def _bounds_step(g, Phi, J, evaluate) -> tuple:
 
 
 def _full(I, w) -> np.ndarray:
-    """The interface unknowns of ``I`` from the slips w: for Coulomb with the friction forces t
-    that the body's tangential equations need, t = R⁻ᵀ (r_B)_T."""
-    if I.law != "coulomb":
-        return w
-    return np.concatenate([w, sla.solve_triangular(I.R, I.shear(w), trans="T")])
+    """The interface unknowns of ``I`` from the slips w: for Coulomb with the friction forces
+    that carry the shear (:meth:`~shellfriction.models.model_b.interface.Interface.carried`)."""
+    return np.concatenate([w, I.carried(w)]) if I.law == "coulomb" else w
