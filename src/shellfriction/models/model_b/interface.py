@@ -305,9 +305,13 @@ class Interface:
         t = self.carried(np.zeros(self.nW))
         if self.law == "coulomb":
             return np.concatenate([np.zeros(self.nW), t])
-        lamT = self.lam_T(-self.p[self.iN])
-        ok = lamT > 0
-        s = np.zeros(self.nW)
+        return self.stick_slips(np.zeros(self.nW), t, self.lam_T(-self.p[self.iN]), True)
+
+    def stick_slips(self, s, t, lamT, stick) -> np.ndarray:
+        """The slips w = R⁻¹ s, with s replaced where ``stick`` and λ > 0 by the slip that the
+        Kikuchi–Oden stick branch needs to carry the friction force t: s = -t ε/(ν_F λ⁺)."""
+        ok = stick & (lamT > 0)
+        s = s.copy()
         s[ok] = -t[ok] * self.eps / (self.nu_F * lamT[ok])
         return sla.solve_triangular(self.R, s)
 

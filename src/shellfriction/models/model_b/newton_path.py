@@ -27,7 +27,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 
 from ...errors import ConvergenceError
 from .continuation import eps_continuation
@@ -73,11 +72,7 @@ def coulomb_to_ko(I: Interface, C: Interface, zc) -> np.ndarray:
     w, t = C.split(zc)
     lamT = C.lam_T(C.normal_force(w))
     s = C.R @ w
-    stick = C.node_norm(s) < I.eps
-    ok = stick & (lamT > 0)
-    s = s.copy()
-    s[ok] = -t[ok] * I.eps / (I.nu_F * lamT[ok])
-    return sla.solve_triangular(I.R, s)
+    return I.stick_slips(s, t, lamT, C.node_norm(s) < I.eps)
 
 
 def ko_to_coulomb(C: Interface, K: Interface, zk) -> np.ndarray:
