@@ -16,7 +16,7 @@ import scipy.sparse.linalg  # noqa: F401  (sp.linalg)
 from shellfriction.errors import ConvergenceError, ParameterError
 from shellfriction.solvers.cone import soc
 from shellfriction.solvers.cone.lcp import polyhedral_rows, solve_lcp
-from shellfriction.solvers.cone.problem import BackendOutput, ConeProblem, ConeResult
+from shellfriction.solvers.cone.problem import BackendOutput, ConeProblem, ConeResult, cone_kkt
 from shellfriction.solvers.cone.solve import (auto_backend, cone_backends, register_cone_backend,
                                               solve_cone)
 from shellfriction.solvers.cone.ssn import ssn_solve
@@ -682,3 +682,80 @@ def test_dual_operator_reordered_path_gives_the_same_answer(monkeypatch):
     assert out.method == "ssn" and out.history[-1]["residual"] <= 1e-10
     assert np.abs(out.w - w).max() <= 1e-12 * np.abs(w).max()
     assert np.abs(out.lam - ref.lam).max() <= 1e-10 * np.abs(ref.lam).max()
+
+
+def test_packed_spd_gives_P_and_its_products_after_the_in_place_factorisation(monkeypatch):
+    """The dual operator of a problem that owns P factorises P's own array in place (P with its
+    unknowns reordered: a copy, and P released); problem.P is then a PackedSPD whose products
+    and array are those of P (bitwise for the array), and the answer is that of the copy path."""
+    from shellfriction.solvers.cone.dual import DualOperator, PackedSPD
+    P, q, C, dims = _bench().face_problem(5, 17)
+    ref = ssn_solve(ConeProblem(P.copy(), q, C, dims), fallback=False)
+    x = np.random.default_rng(3).standard_normal((P.shape[0], 2))
+    for staircase in (False, True):
+        A = np.asfortranarray(P.copy())
+        pr = ConeProblem(A, q, C, dims, overwrite_P=True)
+        if staircase:                                # reordered unknowns: a copy, P released
+            monkeypatch.setattr(DualOperator, "STAIRCASE_MIN", 0)
+        op = DualOperator(pr)
+        assert isinstance(pr.P, PackedSPD)
+        assert (op.perm is None) == np.shares_memory(pr.P.A, A) == (not staircase)
+        np.testing.assert_array_equal(np.asarray(pr.P), P)
+        for v in (x[:, 0], x):
+            assert np.abs(pr.P @ v - P @ v).max() <= 1e-13 * np.abs(P @ v).max()
+        out = ssn_solve(pr, fallback=False, op=op)
+        assert np.abs(out.w - ref.w).max() <= 1e-12 * np.abs(ref.w).max()
+        assert max(cone_kkt(pr, out.w, out.lam, out.w_free).values()) <= 1e-10
+    # without ownership P is left as it is
+    A = np.asfortranarray(P.copy())
+    pr = ConeProblem(A, q, C, dims)
+    DualOperator(pr)
+    assert pr.P is A and np.array_equal(A, P)
+
+
+def test_rotated_gram_is_the_rotation_of_the_gram_block():
+    from shellfriction.solvers.cone.ssn import _rotated_gram
+    rng = np.random.default_rng(8)
+    nE = 60
+    X = rng.standard_normal((nE, nE))
+    G = X @ X.T
+    L3 = rng.permutation(nE)[:24].reshape(8, 3)            # 8 cones of dimension 3
+    L2 = np.setdiff1d(np.arange(nE), L3)[:10].reshape(5, 2)
+    parts = []
+    for L in (L3, L2):
+        k, d = L.shape
+        Q = np.linalg.qr(rng.standard_normal((k, d, d)))[0]
+        parts.append((L, Q, rng.random((k, d)) > 0.3))
+    rows = np.concatenate([L.ravel() for L, _, _ in parts])
+    M = np.zeros((rows.size, rows.size))                    # the block-diagonal eigenbases
+    a = 0
+    for L, Q, _ in parts:
+        for Qi in Q:
+            d = Qi.shape[0]
+            M[a:a + d, a:a + d] = Qi
+            a += d
+    plus = np.concatenate([p.ravel() for _, _, p in parts])
+    ref = (M.T @ G[np.ix_(rows, rows)] @ M)[np.ix_(plus, plus)]
+    H = _rotated_gram(G, rows, parts, int(plus.sum()), chunk=3)
+    assert np.abs(H - ref).max() <= 1e-13 * np.abs(ref).max()
+
+
+def test_staircase_solve_in_place_and_on_trailing_rows():
+    """Sorted first rows and an F-ordered B: Y overwrites B; the dual operator's columns below
+    their first nonzero row r0 equal the full triangular solve there (zero above)."""
+    import scipy.linalg as sla
+    from shellfriction.solvers.cone.dual import staircase_solve
+    rng = np.random.default_rng(12)
+    n, k = 300, 90
+    A = rng.standard_normal((n, n))
+    U = sla.cholesky(A @ A.T + n * np.eye(n), lower=False)
+    first = np.sort(rng.integers(100, n, k))
+    B = np.asfortranarray(rng.standard_normal((n, k)))
+    B[np.arange(n)[:, None] < first[None, :]] = 0.0
+    Y0 = sla.solve_triangular(U, B, trans="T")
+    r0 = int(first[0])
+    Bt = np.asfortranarray(B[r0:])
+    Y = staircase_solve(U[r0:, r0:], Bt, first - r0, tile=32, chunk=7)
+    assert Y is Bt
+    assert np.abs(Y0[:r0]).max() == 0.0
+    assert np.abs(Y - Y0[r0:]).max() <= 1e-13 * np.abs(Y0).max()

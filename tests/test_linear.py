@@ -192,6 +192,33 @@ def test_schur_view_is_read_only(cases):
     np.testing.assert_array_equal(S, F.schur())
 
 
+@pytest.mark.parametrize("backend", ["multifrontal", "superlu", "cholespy"])
+def test_released_schur_is_handed_over_and_the_rest_still_works(cases, backend):
+    """release_schur() gives S (writable, the same values as schur()); the multifrontal
+    factorisation and the generic InteriorSchur (cholespy) hand over their own array and keep no
+    reference (schur() and solve() then refuse, naming the release), SuperLU, whose
+    condensed_rhs uses S, a copy; condensed_rhs() and recover() still give the condensed system
+    and the field."""
+    _need(backend)
+    A, st, face, _ = cases["random3d"]
+    F = factorize(A, backend, schur=face, structure=st)
+    S0 = F.schur()
+    b = np.random.default_rng(2).standard_normal(A.shape[0])
+    c0 = F.condensed_rhs(b)
+    S = F.release_schur()
+    assert S.flags.writeable
+    np.testing.assert_array_equal(S, S0)
+    if backend != "superlu":
+        for call in (F.schur, F.release_schur, lambda: F.solve(b)):
+            with pytest.raises(ParameterError, match="release_schur"):
+                call()
+    np.testing.assert_array_equal(F.condensed_rhs(b), c0)
+    xc = np.linalg.solve(S, c0)
+    S[:] = 0.0                                     # the caller's array now: F does not use it
+    x = F.recover(b, xc)
+    assert relres(A, x, b) <= 1e-10
+
+
 # --------------------------------------------------------------------------- multifrontal
 @pytest.mark.parametrize("case", CASES)
 @pytest.mark.parametrize("leaf", [1, 8, 64])

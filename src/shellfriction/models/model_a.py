@@ -255,11 +255,11 @@ def _solve(case: Case, linear_solver: str | None, cone_backend: str) -> Result:
     order = nested_order(structure.nodes[S.contact]) if S.dim == 3 else np.arange(S.contact.size)
     keep = S.contact[order]
     F = factorize(S.K, backend, schur=keep, structure=structure)
-    Schur = F.schur(copy=False)                     # read-only view: no m x m copy
     g = F.condensed_rhs(S.f)
     t_fact = time.perf_counter() - t0 - t_asm
     C_keep = S.C[:, order].tocsr()
-    prob = ConeProblem(Schur, g, C_keep, S.dims)
+    # S handed over to the cone QP, which may factorise it in place: one m x m array in all
+    prob = ConeProblem(F.release_schur(), g, C_keep, S.dims, overwrite_P=True)
     progress.phase("cone QP", f"{S.dims.size} friction cones")
     try:
         cr = solve_cone(prob, cone_backend)
@@ -267,8 +267,10 @@ def _solve(case: Case, linear_solver: str | None, cone_backend: str) -> Result:
         raise ConvergenceError(f"Model A: {exc}", exc.result) from None
     t_cone = cr.timings.get("total", 0.0)
     # the bonded solution's face values are the cone backend's unconstrained minimiser
-    # w_free = S^-1 g; both fields are recovered in one pass through the factorisation
-    w_bonded = cr.w_free if cr.w_free is not None else F.solve(S.f)[keep]
+    # w_free = S^-1 g (every registered backend returns it); both fields are recovered in one
+    # pass through the factorisation
+    w_bonded = cr.w_free if cr.w_free is not None else \
+        np.linalg.solve(np.asarray(prob.P), g)
     both = F.recover(np.column_stack([S.f, S.f]), np.column_stack([cr.w, w_bonded]))
     Ufree = np.ascontiguousarray(both[:, 0])
     U = S.expand(Ufree)

@@ -33,9 +33,10 @@ def clarabel_backend(problem: ConeProblem, *, tol, max_iter, warm_start) -> Back
         raise ParameterError("backend", "clarabel", "an installed backend",
                              "pip install clarabel") from None
     t0 = time.perf_counter()
-    sP = float(np.diag(problem.P).max())
+    P = np.asarray(problem.P)                   # P itself also where it is held factorised
+    sP = float(np.diag(P).max())
     sq = max(float(np.abs(problem.q).max()), 1e-300)
-    Pu = sp.triu(sp.csc_matrix(problem.P / sP)).tocsc()
+    Pu = sp.triu(sp.csc_matrix(P / sP)).tocsc()
     A = -sp.csc_matrix(problem.C)
     cones = []
     for d in problem.dims:                     # runs of d = 1 merge into one nonnegative cone
@@ -46,7 +47,7 @@ def clarabel_backend(problem: ConeProblem, *, tol, max_iter, warm_start) -> Back
     cones = [clarabel.NonnegativeConeT(k) if kind == 1 else clarabel.SecondOrderConeT(k)
              for kind, k in cones]
     try:
-        w_free = sla.cho_solve(sla.cho_factor(problem.P), problem.q)
+        w_free = sla.cho_solve(sla.cho_factor(P), problem.q)
     except np.linalg.LinAlgError:
         raise ParameterError("P", "matrix whose Cholesky factorisation fails",
                              "symmetric positive definite") from None

@@ -12,7 +12,13 @@ Model A's C, which couples the unknowns of one node per cone, node by node). A c
 C_E^T is then zero above its first nonzero row f, and so is the column of Y: the triangular
 solve and the Gram matrix run on tiles of rows with only the columns that have reached them
 (:func:`staircase_solve`, :func:`staircase_gram`), about a third of the dense flops where
-the f are spread evenly.
+the f are spread evenly. Each block of Y is stored from its first nonzero row on, and is solved
+in place (its products formed in Y's own F order, so that no reordered copy or n x k
+temporary is made).
+
+Memory: a problem that owns P (``ConeProblem(..., overwrite_P=True)``, as Model A's released
+Schur complement) is factorised in P's own array, which then holds U above the diagonal and P
+below it (:class:`PackedSPD`): one n x n array for P and its factor.
 """
 
 from __future__ import annotations
@@ -26,7 +32,46 @@ import scipy.sparse.linalg as spl
 
 from ...errors import ParameterError
 
-__all__ = ["DualOperator", "largest_eigenvalue"]
+__all__ = ["DualOperator", "PackedSPD", "largest_eigenvalue"]
+
+
+class PackedSPD:
+    """An SPD matrix P factorised in place: ``A`` (n x n, F-ordered) holds the Cholesky factor U
+    (P = U^T U) in its upper triangle and P's strict lower triangle below it, ``diag`` P's
+    diagonal; ``perm`` (or None) the order of A's unknowns (A = P[perm][:, perm]).
+
+    ``P @ x`` is BLAS symv/symm on the lower triangle with P's diagonal put back for the call
+    (no n x n temporary); ``np.asarray(packed)`` rebuilds P (a new n x n array, for the
+    backends that need P itself)."""
+
+    def __init__(self, A, diag, perm=None):
+        self.A, self.diag, self.perm = A, diag, perm
+        self.iperm = None if perm is None else np.argsort(perm)
+        self.shape = A.shape
+        self.ndim, self.dtype = 2, A.dtype
+
+    def __matmul__(self, x):
+        x = np.asarray(x, dtype=float)
+        xp = x if self.perm is None else x[self.perm]
+        A = self.A
+        u = A.diagonal().copy()
+        A[np.diag_indices_from(A)] = self.diag
+        try:
+            if xp.ndim == 1:
+                y = sla.blas.dsymv(1.0, A, xp, lower=1)
+            else:
+                y = sla.blas.dsymm(1.0, A, np.asfortranarray(xp), side=0, lower=1)
+        finally:
+            A[np.diag_indices_from(A)] = u
+        return y if self.iperm is None else y[self.iperm]
+
+    def __array__(self, dtype=None, copy=None):
+        P = np.tril(self.A, -1)
+        P += P.T
+        P[np.diag_indices_from(P)] = self.diag
+        if self.iperm is not None:
+            P = P[np.ix_(self.iperm, self.iperm)]
+        return P if dtype is None else P.astype(dtype, copy=False)
 
 
 class DualOperator:
@@ -40,16 +85,25 @@ class DualOperator:
         self.problem = problem
         self.staircase = problem.n >= self.STAIRCASE_MIN
         self.perm = first_touch_order(problem.C) if self.staircase else None
-        P = problem.P
-        if self.perm is not None:                   # the copy cho_factor would make anyway
+        P = np.asarray(problem.P)
+        own = self.perm is not None                  # the copy cho_factor would make anyway
+        if own:
             P = P[np.ix_(self.perm, self.perm)].T      # symmetric: F-ordered, no second copy
             self.iperm = np.argsort(self.perm)
+        elif problem.overwrite_P and P.flags.writeable and (P.flags.f_contiguous
+                                                           or P.flags.c_contiguous):
+            P = P if P.flags.f_contiguous else P.T    # symmetric: the F-ordered view
+            own = True
+        diag = np.diag(P).copy() if own and problem.overwrite_P else None
         try:
-            self.cf = sla.cho_factor(P, lower=False, overwrite_a=self.perm is not None,
-                                     check_finite=False)
+            self.cf = sla.cho_factor(P, lower=False, overwrite_a=own, check_finite=False)
         except np.linalg.LinAlgError:
+            if diag is not None:                       # P's upper triangle is lost: rebuild
+                problem.P = np.asarray(PackedSPD(P, diag, self.perm))
             raise ParameterError("P", "matrix whose Cholesky factorisation fails",
                                  "symmetric positive definite") from None
+        if diag is not None:                           # P's own array (or its copy) is the
+            problem.P = PackedSPD(self.cf[0], diag, self.perm)     # factor now
         del P
         self.seconds_factor = time.perf_counter() - t0
         self.seconds_columns = 0.0
@@ -61,7 +115,7 @@ class DualOperator:
         self.pos = np.full(problem.m, -1, np.int64)
         self.cached = np.zeros(problem.n_cones, bool)
         self.rows = np.zeros(0, np.int64)
-        self.blocks: list[np.ndarray] = []
+        self.blocks: list[tuple[int, np.ndarray]] = []   # (r0, Y below row r0)
         self._G = np.zeros((0, 0))
         self.nE = 0
         self.groups: dict = {}
@@ -115,6 +169,31 @@ class DualOperator:
     def G(self) -> np.ndarray:
         return self._G[:self.nE, :self.nE]
 
+    def _columns(self, rows):
+        """(r0, Y, first) for the rows of C just cached: Y = U^-T C_rows^T below row r0, the
+        first row where any of its columns is nonzero (all of Y above it is zero and is not
+        stored), and ``first`` (each column's first nonzero row, counted from r0) on the
+        staircase path (None otherwise)."""
+        B = self.Cp[rows]
+        if not self.staircase:
+            B = np.asfortranarray((B.toarray() if sp.issparse(B) else np.asarray(B)).T)
+            return 0, sla.solve_triangular(self.cf[0], B, trans="T", lower=False,
+                                           check_finite=False), None
+        if sp.issparse(B):
+            B = sp.csr_matrix(B)
+            B.eliminate_zeros()
+            first = np.minimum.reduceat(B.indices, B.indptr[:-1])   # rows of C are not zero
+            r0 = int(first.min())
+            B = B[:, r0:].toarray().T                 # F-ordered (n - r0, k), no copy of zeros
+        else:
+            B = np.asarray(B)
+            first = np.argmax(B != 0, axis=1)
+            r0 = int(first.min())
+            B = np.asfortranarray(B[:, r0:].T)
+        first = first - r0
+        U = self.cf[0][r0:, r0:]
+        return r0, staircase_solve(U, B, first), first
+
     def add_cones(self, cones) -> int:
         """Cache the cones not yet cached; returns how many were added. When the cache would
         hold more than ``FULL_FRACTION`` of all rows and C is sparse, W is formed whole instead
@@ -129,23 +208,18 @@ class DualOperator:
             self._make_full()
             self.seconds_columns += time.perf_counter() - t0
             return int(cones.size)
-        B = self.Cp[rows]
-        B = np.asfortranarray((B.toarray() if sp.issparse(B) else np.asarray(B)).T)
-        if self.staircase:
-            first = np.argmax(B != 0, axis=0)             # the first nonzero row of each column
-            Y = staircase_solve(self.cf[0], B, first)
-        else:
-            Y = sla.solve_triangular(self.cf[0], B, trans="T", lower=False, check_finite=False)
+        r0, Y, first = self._columns(rows)
         k, n0 = rows.size, self.nE
         n1 = n0 + k
-        if n1 > self._G.shape[0]:
-            cap = min(max(2 * n1, 64), self.problem.m)
+        if n1 > self._G.shape[0]:                    # room for a few later additions
+            cap = min(n1 + max(64, n1 // 8), self.problem.m)
             G = np.zeros((cap, cap))
             G[:n0, :n0] = self._G[:n0, :n0]
             self._G = G
         off = 0
-        for Yb in self.blocks:
-            X = Yb.T @ Y
+        for rb, Yb in self.blocks:                   # W between the new and the cached rows
+            c = max(r0, rb)                          # both blocks are zero above their r0
+            X = Yb[c - rb:].T @ Y[c - r0:]
             self._G[off:off + Yb.shape[1], n0:n1] = X
             self._G[n0:n1, off:off + Yb.shape[1]] = X.T
             off += Yb.shape[1]
@@ -154,7 +228,7 @@ class DualOperator:
         else:
             Gnn = sla.blas.dsyrk(1.0, Y, trans=1)       # upper triangle of Y^T Y
             self._G[n0:n1, n0:n1] = np.triu(Gnn) + np.triu(Gnn, 1).T
-        self.blocks.append(Y)
+        self.blocks.append((r0, Y))
         self.pos[rows] = np.arange(n0, n1)
         self.rows = np.concatenate([self.rows, rows])
         self.cached[cones] = True
@@ -187,14 +261,18 @@ def _tiles(n: int, tile: int):
     return [(a, min(n, a + tile)) for a in range(0, n, tile)]
 
 
-def staircase_solve(U, B, first, tile: int = 512) -> np.ndarray:
+def staircase_solve(U, B, first, tile: int = 512, chunk: int = 1024) -> np.ndarray:
     """Y = U^-T B for the upper triangular U (n x n) and B (n, k) whose column c is zero above
     row ``first[c]``: Y has the same zeros, and each tile of rows is solved (trsm) and applied
-    to the later tiles (gemm) only for the columns that have reached it."""
+    to the later tiles (gemm) only for the columns that have reached it. Where ``first`` is
+    sorted and B is F-ordered (as the dual operator's are), B is overwritten with Y and
+    returned; the gemm's product is formed F-ordered (as (Y^T U)^T), in blocks of ``chunk``
+    columns, so that no temporary is larger than (n, chunk)."""
     n, k = B.shape
     order = np.argsort(first, kind="stable")
     fs = first[order]
-    Y = np.array(B[:, order], order="F")
+    inplace = bool((order == np.arange(k)).all()) and B.flags.f_contiguous
+    Y = B if inplace else np.array(B[:, order], order="F")
     for a, b in _tiles(n, tile):
         c = int(np.searchsorted(fs, b))                   # columns nonzero in rows a..b-1
         if c == 0:
@@ -202,28 +280,37 @@ def staircase_solve(U, B, first, tile: int = 512) -> np.ndarray:
         Y[a:b, :c] = sla.solve_triangular(U[a:b, a:b], Y[a:b, :c], trans="T", lower=False,
                                           check_finite=False)
         if b < n:
-            Y[b:, :c] -= U[a:b, b:].T @ Y[a:b, :c]
+            Ut = U[a:b, b:]
+            for c0 in range(0, c, chunk):
+                c1 = min(c, c0 + chunk)
+                Y[b:, c0:c1] -= (Y[a:b, c0:c1].T @ Ut).T
+    if inplace:
+        return Y
     out = np.empty_like(Y)
     out[:, order] = Y
     return out
 
 
 def staircase_gram(Y, first, block: int = 512) -> np.ndarray:
-    """Y^T Y (symmetric, k x k) for Y (n, k) whose column c is zero above row ``first[c]``:
-    by blocks of columns (sorted by ``first``), each against the earlier columns over the
-    rows from the block's first nonzero row on (gemm)."""
+    """Y^T Y (symmetric, k x k, C-ordered) for Y (n, k) whose column c is zero above row
+    ``first[c]``: by blocks of columns (sorted by ``first``), each against the earlier columns
+    over the rows from the block's first nonzero row on (gemm). Where ``first`` is sorted, Y is
+    used as it is (no reordered copy)."""
     n, k = Y.shape
     order = np.argsort(first, kind="stable")
     fs = first[order]
-    Ys = np.asfortranarray(Y[:, order])
-    G = np.empty((k, k), order="F")
-    for q0, q1 in _tiles(k, block):
+    sorted_ = bool((order == np.arange(k)).all())
+    Ys = Y if sorted_ else np.asfortranarray(Y[:, order])
+    G = np.empty((k, k))
+    for q0, q1 in _tiles(k, block):                      # the lower triangle, row blocks
         r0 = int(fs[q0])
-        G[:q1, q0:q1] = Ys[r0:, :q1].T @ Ys[r0:, q0:q1]
-    for q0, q1 in _tiles(k, block):                      # the lower triangle from the upper
+        G[q0:q1, :q1] = Ys[r0:, q0:q1].T @ Ys[r0:, :q1]
+    for q0, q1 in _tiles(k, block):                      # the upper triangle from the lower
         D = G[q0:q1, q0:q1]
-        G[q0:q1, q0:q1] = np.triu(D) + np.triu(D, 1).T
-        G[q1:, q0:q1] = G[q0:q1, q1:].T
+        G[q0:q1, q0:q1] = np.tril(D) + np.tril(D, -1).T
+        G[q0:q1, q1:] = G[q1:, q0:q1].T
+    if sorted_:
+        return G
     inv = np.argsort(order)
     return G[np.ix_(inv, inv)]
 

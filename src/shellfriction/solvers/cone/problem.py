@@ -47,12 +47,19 @@ class ConeProblem:
     C : (m, n) dense array or scipy.sparse matrix of full row rank (dimensionless or a metric
     factor); dims : (N,) ints in {1, 2, 3} with sum m. Inputs are checked (shape, finiteness,
     symmetry of P to 1e-10 relative); a violation raises :class:`ParameterError`.
+
+    overwrite_P : bool (default False). The problem owns P: the "ssn" backend's dual operator
+    may then factorise it in place (or a reordered copy of it, releasing P), which saves one
+    n x n array. ``P`` then becomes a :class:`~.dual.PackedSPD`: ``P @ w`` and ``np.asarray(P)``
+    still give P's products and P itself (the factorisation keeps P's strict lower triangle
+    and its diagonal).
     """
 
     P: np.ndarray
     q: np.ndarray
     C: object
     dims: np.ndarray
+    overwrite_P: bool = False
 
     def __post_init__(self):
         P = self.P.toarray() if sp.issparse(self.P) else np.asarray(self.P, dtype=float)

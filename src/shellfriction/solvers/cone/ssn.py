@@ -65,7 +65,6 @@ import time
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.sparse as sp
 
 from . import soc
 from .dual import DualOperator, largest_eigenvalue
@@ -74,6 +73,9 @@ from .socqp import solve_socqp
 
 #: the target of the interior-point method before the polish (its normalised residual)
 IPM_TOL = 1e-10
+#: the scaled KKT residual at rounding level: a polishing step that leaves the residual at or
+#: below it is kept even where it is a little above the residual before it
+ROUNDING = 100 * np.finfo(float).eps
 
 
 def _residual_all(idx, lam, z, gamma):
@@ -102,13 +104,49 @@ def _kkt_iterate(problem, w, z, lam, Ctl, u_free):
     return max(vz / c / U, vl * c / F, comp / U / F, nat / c / U), c * U
 
 
+def _rotated_gram(G, rows, parts, kp: int, chunk: int = 256) -> np.ndarray:
+    """H = Q_+^T G_AA Q_+ (kp x kp, C-ordered) for the cached Gram matrix G, the active rows
+    ``rows`` (their positions in G) and ``parts`` = [(L (k, d) rows, Q (k, d, d) eigenbases,
+    plus (k, d) mask of the directions with ev > 0)] in the order of ``rows``: the rows of
+    G_AA are gathered and rotated a chunk of cones at a time (Q^T X per cone, only the plus
+    directions kept), then the columns of that (kp, |rows|) matrix, so that no |rows|^2
+    temporary is formed."""
+    ka = rows.size
+    X = np.empty((kp, ka))
+    r = 0
+    for L, Q, plus in parts:
+        k, d = L.shape
+        for c0 in range(0, k, chunk):
+            c1 = min(k, c0 + chunk)
+            B = G[L[c0:c1].ravel()][:, rows].reshape(c1 - c0, d, ka)
+            B = np.matmul(Q[c0:c1].transpose(0, 2, 1), B)
+            sel = plus[c0:c1]
+            ns = int(sel.sum())
+            X[r:r + ns] = B[sel]
+            r += ns
+    H = np.empty((kp, kp))
+    a = q = 0
+    for L, Q, plus in parts:
+        k, d = L.shape
+        for c0 in range(0, k, chunk):
+            c1 = min(k, c0 + chunk)
+            B = X[:, a + c0 * d:a + c1 * d].reshape(kp, c1 - c0, d).transpose(1, 0, 2)
+            B = np.matmul(B, Q[c0:c1]).transpose(1, 0, 2)      # (X Q) per cone's columns
+            sel = plus[c0:c1]
+            ns = int(sel.sum())
+            H[:, q:q + ns] = B[:, sel]
+            q += ns
+        a += k * d
+    return H
+
+
 def _newton_direction(op, lamE, zE, gamma):
     """The exact semismooth Newton step on the cached cones (local rows); returns
     (d, R_local, n_active_cones, size of the reduced system).
 
     The rows of the active cones are gathered group by group (one dimension at a time), the
     Gram block G_AA is rotated into the eigenbases of D on the directions with ev > 0 only
-    (products with the sparse block-diagonal Q_+) and the reduced SPD system is solved by
+    (:func:`_rotated_gram`, a chunk of cones at a time) and the reduced SPD system is solved by
     Cholesky."""
     nE = op.nE
     V = lamE - gamma * zE
@@ -134,31 +172,22 @@ def _newton_direction(op, lamE, zE, gamma):
     rows = np.concatenate([L.ravel() for L, _, _, _ in parts])
     Gd0 = op.G @ d0 if np.any(d0) else np.zeros(nE)
     g = Gd0[rows]
-    # Q (block diagonal, a cone's d x d block at its rows' positions in `rows`) as a sparse
-    # matrix; its columns with ev > 0 rotate G_AA into the reduced matrix, Q_+^T G_AA Q_+
-    ri, ci, qv = [], [], []
     a = 0
-    for L, Q, _, _ in parts:
+    for L, Q, _, _ in parts:                     # g in the eigenbases
         k, d = L.shape
-        pos = a + np.arange(k * d).reshape(k, d)
-        ri.append(np.broadcast_to(pos[:, :, None], (k, d, d)).ravel())
-        ci.append(np.broadcast_to(pos[:, None, :], (k, d, d)).ravel())
-        qv.append(Q.ravel())
         g[a:a + k * d] = np.einsum("kji,kj->ki", Q, g[a:a + k * d].reshape(k, d)).ravel()
         a += k * d
     ev = np.concatenate([e.ravel() for _, _, e, _ in parts])
     Rt = np.concatenate([r.ravel() for _, _, _, r in parts])
     plus = np.flatnonzero(ev > 0.0)
-    QpT = sp.csc_matrix((np.concatenate(qv), (np.concatenate(ri), np.concatenate(ci))),
-                        shape=(rows.size, rows.size))[:, plus].T.tocsr()
-    X = QpT @ op.G[np.ix_(rows, rows)]                       # Q_+^T G_AA
-    H = QpT @ np.ascontiguousarray(X.T)
-    del X
+    H = _rotated_gram(op.G, rows, [(L, Q, e > 0.0) for L, Q, e, _ in parts], plus.size)
     H *= gamma
     H[np.diag_indices(plus.size)] += (1.0 - ev[plus]) / ev[plus]
     rhs = -Rt[plus] / ev[plus] - gamma * g[plus]
     y = np.zeros(rows.size)
-    y[plus] = sla.cho_solve(sla.cho_factor(H, check_finite=False), rhs, check_finite=False)
+    # H is symmetric up to rounding: its F-ordered view is factorised in place
+    y[plus] = sla.cho_solve(sla.cho_factor(H.T, overwrite_a=True, check_finite=False), rhs,
+                            check_finite=False)
     a = 0
     for L, Q, _, _ in parts:                     # back from the eigenbases
         k, d = L.shape
@@ -292,7 +321,9 @@ def ssn_solve(problem, *, tol: float = 1e-10, max_iter: int | None = None, warm_
                      gamma=gamma)
         history.append(entry)
         if polish is not None:
-            if res > polish[3]:                           # the extra step did not help
+            # the extra step did not help (two residuals at rounding level compare as noise:
+            # there the polished iterate is kept)
+            if res > max(polish[3], ROUNDING):
                 lam, w, z = polish[:3]
                 history[-1] = dict(history[-2], polish="rejected")
                 history[-2]["step"] = 0.0
@@ -302,7 +333,8 @@ def ssn_solve(problem, *, tol: float = 1e-10, max_iter: int | None = None, warm_
             if it == 0:
                 status = "converged"
                 break
-            # at tol, one more full Newton step (kept if it does not increase the residual):
+            # at tol, one more full Newton step (kept unless it increases the residual above
+            # ROUNDING):
             # in the quadratic phase it takes the answer to rounding, which matters where the
             # residual bounds the error only like its square root (degenerate cones)
             polish = (lam, w, z, res)

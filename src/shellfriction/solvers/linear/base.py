@@ -37,6 +37,8 @@ class Factorization(Protocol):
 
     def schur(self, copy: bool = True) -> np.ndarray: ...
 
+    def release_schur(self) -> np.ndarray: ...
+
     def condensed_rhs(self, b) -> np.ndarray: ...
 
     def recover(self, b, x_c) -> np.ndarray: ...
@@ -134,6 +136,15 @@ class FactorizationBase:
     def schur(self, copy: bool = True):
         self.refuse_schur("schur()")
 
+    def release_schur(self):
+        self.refuse_schur("release_schur()")
+
+    def refuse_released(self, what):
+        """ParameterError: the Schur complement was handed over by release_schur()."""
+        raise ParameterError("schur", "released", "a Schur complement still held",
+                             f"{what} needs the Schur complement, which release_schur() handed "
+                             f"over (backend {self.backend!r})")
+
     def condensed_rhs(self, b):
         self.refuse_schur("condensed_rhs()")
 
@@ -169,7 +180,17 @@ class InteriorSchur(FactorizationBase):
                          memory_bytes=self._inner.info.get("memory_bytes", 0) + S.nbytes)
 
     def schur(self, copy: bool = True):
+        if self._S is None:
+            self.refuse_released("schur()")
         return self._S.copy() if copy else self._S
+
+    def release_schur(self):
+        """S (symmetric, writable) handed over: the factorisation drops its reference; then
+        schur() and solve() refuse, condensed_rhs() and recover() still work."""
+        if self._S is None:
+            self.refuse_released("release_schur()")
+        S, self._S = self._S, None
+        return S
 
     def condensed_rhs(self, b):
         b = self.checked_rhs(b)
@@ -191,6 +212,8 @@ class InteriorSchur(FactorizationBase):
 
         b = np.asarray(b, float)
         if self._S_chol is None:
+            if self._S is None:
+                self.refuse_released("solve()")
             self._S_chol = sla.cho_factor(self._S)
         x_c = sla.cho_solve(self._S_chol, self.condensed_rhs(b))
         self.n_solves -= 1 if b.ndim == 1 else b.shape[1]      # counted once below

@@ -41,6 +41,7 @@ import scipy.sparse as sp
 from scipy.linalg import blas, lapack
 
 from ...errors import ParameterError, SolverError
+from .base import FactorizationBase
 
 #: default maximal number of grid nodes in a leaf box (eliminated whole), see benchmarks/
 DEFAULT_LEAF = 64
@@ -239,7 +240,7 @@ def _add(F, r, c, U, lower):
         Ft[c[s]:c[s] + t - s, r[a:]] += Ut[s:t, a:]
 
 
-class StructuredCholesky:
+class StructuredCholesky(FactorizationBase):
     """Multifrontal Cholesky of an SPD matrix on a structured grid (see the module docstring).
 
     Parameters
@@ -376,13 +377,6 @@ class StructuredCholesky:
         return L11, F21
 
     # ------------------------------------------------------------------ solves
-    def _rhs(self, b, name="b", rows=None):
-        b = np.asarray(b, dtype=float)
-        n = self.n if rows is None else rows
-        if b.ndim not in (1, 2) or b.shape[0] != n:
-            raise ParameterError(name, f"array of shape {b.shape}", f"shape ({n},) or ({n}, k)")
-        return b
-
     def _forward(self, y, upto):
         for k in range(upto):
             f = self.tree.fronts[k]
@@ -422,14 +416,13 @@ class StructuredCholesky:
 
     def solve(self, b):
         """x = A^-1 b for b of shape (n,) or (n, k) (BLAS-3 through the tree for blocks)."""
-        b = self._rhs(b)
-        self.n_solves += 1 if b.ndim == 1 else b.shape[1]
+        b = self.checked_rhs(b)
         y = self._permuted(b)
         nf = len(self.tree.fronts)
         if self.tree.n_keep:
             pk = self._p_keep
             if self._S_chol is None:
-                self._S_chol = sla.cho_factor(self._schur_full(), lower=True)
+                self._S_chol = sla.cho_factor(self._schur_full("solve()"), lower=True)
             x = y.copy()
             self._interior(x)
             x_c = sla.cho_solve(self._S_chol, y[pk:] - self._A_ki @ x[:pk])
@@ -447,8 +440,10 @@ class StructuredCholesky:
             raise ParameterError("keep", None, "an index array", f"{what} needs a factorisation "
                                  "created with keep= (schur=) the index set")
 
-    def _schur_full(self):
+    def _schur_full(self, what):
         S = self._S
+        if S is None:
+            self.refuse_released(what)
         if not self._S_full:                   # lower triangle -> symmetric, block by block
             m = S.shape[0]
             for j0 in range(0, m, 1024):
@@ -463,18 +458,25 @@ class StructuredCholesky:
         """The dense Schur complement S (m x m, symmetric) on ``keep``, in the order of ``keep``.
         ``copy=False`` returns the internal array, read-only (saves m^2 * 8 bytes)."""
         self._need_keep("schur()")
-        S = self._schur_full()
+        S = self._schur_full("schur()")
         if copy:
             return S.copy(order="C")
         view = S.T.view()                  # symmetric: the C-ordered view of the F-ordered S
         view.flags.writeable = False
         return view
 
+    def release_schur(self) -> np.ndarray:
+        """S (m x m, symmetric, F-ordered, writable) handed over: the caller may overwrite it,
+        the factorisation keeps no reference; then schur() and solve() refuse, condensed_rhs()
+        and recover() (the interior factor only) still work."""
+        self.schur(copy=False)                     # the same checks; S made symmetric
+        S, self._S = self._S, None
+        return S
+
     def condensed_rhs(self, b):
         """b_k - A_ki A_ii^-1 b_i (shape (m,) or (m, k)) for b of shape (n,) or (n, k)."""
         self._need_keep("condensed_rhs()")
-        b = self._rhs(b)
-        self.n_solves += 1 if b.ndim == 1 else b.shape[1]
+        b = self.checked_rhs(b)
         y = self._permuted(b)
         m, pk = self.tree.n_keep, self._p_keep
         x = y.copy()
@@ -485,12 +487,11 @@ class StructuredCholesky:
     def recover(self, b, x_c):
         """The full x with x[keep] = x_c and A_ii x_i = b_i - A_ik x_c (shapes as ``solve``)."""
         self._need_keep("recover()")
-        b = self._rhs(b)
+        b = self.checked_rhs(b)
         m = self.tree.n_keep
-        x_c = self._rhs(x_c, "x_c", m)
-        if x_c.shape[1:] != b.shape[1:]:
+        x_c = np.asarray(x_c, dtype=float)
+        if x_c.shape != (m,) + b.shape[1:]:
             raise ParameterError("x_c", f"array of shape {x_c.shape}", f"shape {(m,) + b.shape[1:]}")
-        self.n_solves += 1 if b.ndim == 1 else b.shape[1]
         y = self._permuted(b)
         x_c = x_c.reshape(m, -1)
         y[:self._p_keep] -= self._A_ki.T @ x_c

@@ -119,6 +119,12 @@ class SuperLUFactorization(FactorizationBase):
             self.refuse_schur("schur()")
         return self._S.copy() if copy else self._S
 
+    def release_schur(self):
+        """A copy of S: this backend's condensed_rhs() and recover() use S itself, so it keeps
+        its own (the memory saving of :meth:`~.multifrontal.StructuredCholesky.release_schur`
+        is not available here)."""
+        return self.schur(copy=True)
+
     def _interior_only(self, b):
         z = b.copy()
         z[self.schur_index] = 0.0
