@@ -28,7 +28,8 @@ def counting_task(marker_dir, case):
 def env_task(case):
     """The BLAS thread variables as the worker sees them."""
     return {k: os.environ.get(k) for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
-                                           "MKL_NUM_THREADS")} | {"pid": os.getpid()}
+                                           "MKL_NUM_THREADS", "SHELLFRICTION_BLAS_THREADS")} \
+        | {"pid": os.getpid()}
 
 
 def interrupt_task(case):

@@ -62,6 +62,7 @@ from ..solvers.cone.solve import solve_cone
 from ..solvers.linear.base import nested_order
 from ..solvers.linear.factorize import factorize, grid_structure
 from ..solvers.threads import blas_limit
+from .runtime import dense_size
 from .scaling import normalised, rescale
 from .validity import check_result
 
@@ -231,11 +232,14 @@ def solve(case: Case, *, linear_solver: str | None = None, cone_backend: str = "
     -------
     Result
         model "shell", in the case's units, with the warnings of
-        :func:`~shellfriction.models.validity.check_result`. Raises ConvergenceError if the
-        cone solver fails.
+        :func:`~shellfriction.models.validity.check_result`; ``extra["blas_threads"]`` the BLAS
+        threads it ran with (:func:`~shellfriction.solvers.threads.blas_threads`). Raises
+        ConvergenceError if the cone solver fails.
     """
-    with blas_limit():
-        return _solve(case, linear_solver, cone_backend)
+    with blas_limit(dense_size(check_case(case))) as threads:
+        res = _solve(case, linear_solver, cone_backend)
+    res.extra["blas_threads"] = threads
+    return res
 
 
 def _solve(case: Case, linear_solver: str | None, cone_backend: str) -> Result:

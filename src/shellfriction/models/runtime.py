@@ -66,6 +66,14 @@ class TimeEstimate:
         return max(self.items, key=self.items.get)
 
 
+def dense_size(case: Case) -> int:
+    """The unknowns of a solve's largest dense block, from its grid: the contact face's
+    displacements (Model A's Schur complement, Model B's interface jump), dim x face nodes;
+    the size :func:`~shellfriction.solvers.threads.blas_limit` chooses its threads by."""
+    g = case.grid
+    return int(case.dim * g.N2 * (g.N1 if case.dim == 3 else 1))
+
+
 def time_text(seconds: float) -> str:
     """A duration for a message.
 

@@ -37,7 +37,8 @@ TASKS = {
 }
 
 #: environment of every worker process: one BLAS / OpenMP thread per process
-PIN_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+PIN_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+           "SHELLFRICTION_BLAS_THREADS": "1"}
 
 _TB_LINES = 30
 _PINNED = False

@@ -52,6 +52,7 @@ from ...fem.grid import StructuredGrid
 from ...infra import progress
 from ...results.result import Result
 from ...solvers.threads import blas_limit
+from ..runtime import dense_size
 from ..model_a import fixed_dofs, foundation_body, foundation_grid, foundation_grid_uniform
 from ..scaling import normalised, rescale
 from ..validity import check_result
@@ -232,7 +233,7 @@ def solve(case: "Case", *, friction_law: str | None = None, linear_solver: str |
     original = case
     case, scales = normalised(case)
     try:
-        with blas_limit():
+        with blas_limit(dense_size(case)) as threads:
             res = _solve(case, law, linear_solver, tol)
     except ConvergenceError as exc:
         if exc.result is not None:
@@ -240,6 +241,7 @@ def solve(case: "Case", *, friction_law: str | None = None, linear_solver: str |
         raise
     res = rescale(res, original, scales)
     res.extra["loads"] = load_summary(res.contact, closed=original.wrap == "closed")
+    res.extra["blas_threads"] = threads
     check_result(original, res, foundation_grid(original))
     return res
 
