@@ -94,7 +94,8 @@ def machine_line() -> str:
         head, dirty = "?", []
     mod = f", {len(dirty)} modified files in src/" if dirty else ""
     return (f"# {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
-            f"BLAS threads {os.environ.get('OPENBLAS_NUM_THREADS')}, "
+            f"BLAS threads {os.environ.get('OPENBLAS_NUM_THREADS')} at start, in the solves "
+            f"SHELLFRICTION_BLAS_THREADS={os.environ.get('SHELLFRICTION_BLAS_THREADS', 'auto')}, "
             f"{time.strftime('%Y-%m-%d %H:%M')}, commit {head}{mod}; load average {load()}")
 
 
@@ -264,6 +265,7 @@ def measure_3d(size: str, repeat: int, with_superlu: bool, single_above: float,
                           rest=wall - tm["assembly"] - tm["factorisation"] - tm["cone"]))
             if r == 0:
                 out.update(rss_A_MB=rss_mb(), n_dofs_A=res.extra["n_dofs"],
+                           threads=res.extra.get("blas_threads"),
                            n_cones=res.extra["n_cones"], states=res.extra["states"],
                            A_iterations=res.solver.iterations, A_method=res.solver.method,
                            linear_solver=res.solver.linear_solver,
@@ -306,11 +308,12 @@ def part_3d(ns) -> list:
     print("RSS A = peak RSS of the process after Model A's first run (imports and warm-up "
           "included; the start of the process is given as RSS0); est. = the package's own "
           "estimate of the peak (resources.estimate_memory), which check_memory compares "
-          "with the memory available.")
+          "with the memory available; thr = the BLAS threads Model A ran with "
+          "(result.extra['blas_threads']).")
     hdr = (f"| {'N1xN2xN3':>10} | {'dofs A':>7} | {'runs':>4} | {'A s':>7} | {'assembly':>8} | "
            f"{'fact+Schur':>10} | {'cone':>7} | {'rest':>6} | {'SuperLU s':>10} | "
            f"{'A/SuperLU':>9} | {'LU fill':>8} | {'RSS0':>5} | {'RSS A MB':>8} | {'est. MB':>7} | "
-           f"{'load':>13} |")
+           f"{'thr':>3} | {'load':>13} |")
     print(hdr)
     print("|" + "|".join("-" * (len(c)) for c in hdr.split("|")[1:-1]) + "|")
     rows = []
@@ -344,8 +347,8 @@ def part_3d(ns) -> list:
               f"{r['A_cone']:>7.3g} | {r['A_rest']:>6.3g} | {lu:>10} | "
               f"{_f(ratio, '{:.2f}') + ('' if run_lu else ' p'):>9} | "
               f"{_f(r.get('superlu_fill'), '{:.2e}'):>8} | {r['rss_start_MB']:>5.0f} | "
-              f"{r['rss_A_MB']:>8.0f} | {r['estimate_MB']:>7.0f} | {r['load_start']:>13} |",
-              flush=True)
+              f"{r['rss_A_MB']:>8.0f} | {r['estimate_MB']:>7.0f} | {_f(r.get('threads'), '{}'):>3} | "
+              f"{r['load_start']:>13} |", flush=True)
     _write("model_a_3d", rows)
     ok = [r for r in rows if r.get("A_wall")]
     lu = sorted(seeds + [r for r in rows if r.get("superlu") and r.get("superlu_runs")],
@@ -644,7 +647,8 @@ def summary(res: dict) -> None:
     for r in res.get("3d", []):
         if r.get("size") == LARGEST_3D and r.get("A_wall"):
             ok = r["A_wall"] <= TARGET_LARGEST_S and r["rss_A_MB"] <= TARGET_LARGEST_MB
-            print(f"3D Model A at {LARGEST_3D}: {r['A_wall']:.0f} s, peak RSS "
+            print(f"3D Model A at {LARGEST_3D}: {r['A_wall']:.0f} s with "
+                  f"{r.get('threads')} BLAS threads, peak RSS "
                   f"{r['rss_A_MB']:.0f} MB (target <= {TARGET_LARGEST_S:g} s and "
                   f"<= {TARGET_LARGEST_MB:g} MB): {'met' if ok else 'MISSED'}")
     b = [r for r in res.get("B", []) if "ratio" in r]
