@@ -129,7 +129,8 @@ def main(argv=None) -> int:
     from shellfriction.models.memory import MiB, estimate_memory
 
     print(f"# peak RSS of a fresh process per case against the estimate; "
-          f"{time.strftime('%Y-%m-%d')}, Python {sys.version.split()[0]}, one BLAS thread")
+          f"{time.strftime('%Y-%m-%d')}, Python {sys.version.split()[0]}, OPENBLAS_NUM_THREADS=1, "
+          f"the solves' own BLAS threads {os.environ.get('SHELLFRICTION_BLAS_THREADS', 'auto')}")
     print(f"{'model':<12} {'grid':<18} {'peak MiB':>9} {'est. MiB':>9} {'ratio':>6}")
     rows = []
 

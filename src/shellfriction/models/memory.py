@@ -8,7 +8,7 @@ DOFs, m the contact DOFs (2D: m = 2 N2; 3D: m = 3 N1 N2) and N3b = N3_body:
 * ``assembly``: the element kernels of :class:`~shellfriction.fem.elasticity.ElasticBody` (Gauss
   point strain operators, constitutive tensors, element matrices, COO triplets) and the
   assembled sparse matrices: ``C_ASSEMBLY`` bytes per grid cell (fitted; 2D: Model A 2.8 kB,
-  Model B 3.1 kB per cell, foundation and body cells together; 3D 22 kB per cell, the
+  Model B 3.1 kB per cell, foundation and body cells together; 3D 22-25 kB per cell, the
   assemble-only peak being transient and freed before the factorisation). In 2D the factor
   fill's coefficient is held at an earlier fit: over the calibration grids n log2 n and the
   cells grow alike and the measurements cannot tell them apart.
@@ -27,7 +27,7 @@ plus ``BASELINE`` (the interpreter with numpy, scipy and the package imported, m
 which :func:`check_memory` does not count against the available memory (it is in use already).
 The coefficients are fitted to the peak RSS of a fresh process per case solved with the default
 options (``benchmarks/memory_calibration.py``; its table: ``benchmarks/memory_calibration.txt``):
-the estimate is 0.92–1.07 of the measurement on the 2D calibration grids and 0.93–1.05 in 3D
+the estimate is 0.92–1.07 of the measurement on the 2D calibration grids and 0.94–1.05 in 3D
 (9 x 21 x 7 to 33 x 129 x 33 for Model A, to 33 x 129 x 33 x 5 for Model B), and
 ``tests/test_resources.py`` re-measures the cheap grids, so a change of the solvers' memory
 beyond that shows up there. Not modelled: other linear solvers and Model A's non-default cone backends.
@@ -57,13 +57,15 @@ MiB = 2**20
 #: interpreter, numpy, scipy and shellfriction imported (measured RSS)
 BASELINE = 61 * MiB
 #: bytes per grid cell of the assembly, by (model, dim), fitted (see the module docstring)
-C_ASSEMBLY = {("shell", 2): 2795.0, ("two-body", 2): 3141.0, ("shell", 3): 21984.0}
+C_ASSEMBLY = {("shell", 2): 2795.0, ("two-body", 2): 3141.0, ("shell", 3): 24510.0,
+              ("two-body", 3): 21984.0}
 #: bytes per n log2 n (2D) or n^(4/3) (3D) of the sparse factors, by (model, dim) (fitted)
-C_FILL = {("shell", 2): 85.63, ("two-body", 2): 58.15, ("shell", 3): 84.87}
+C_FILL = {("shell", 2): 85.63, ("two-body", 2): 58.15, ("shell", 3): 99.47,
+          ("two-body", 3): 84.87}
 #: dense float64 copies of the contact block, by (model, dim) (fitted): m x m, m the contact
 #: DOFs, for Model A; for Model B the fraction of its counted dense arrays (see
 #: :func:`_interface_arrays`) held at the peak
-C_DENSE = {("shell", 2): 6.723, ("two-body", 2): 1.146, ("shell", 3): 5.051,
+C_DENSE = {("shell", 2): 6.723, ("two-body", 2): 1.146, ("shell", 3): 2.332,
            ("two-body", 3): 1.186}
 #: bytes per node of the fields kept in the Result (counted: 6 float64 fields of d components
 #: in d dimensions, 48 d bytes)
@@ -257,16 +259,18 @@ def _two_body_2d(case: Case) -> MemoryEstimate:
 @register_estimator("two-body", dim=3)
 def _two_body_3d(case: Case) -> MemoryEstimate:
     """Both 3D bodies glued into one factorisation with the interface jump as its Schur set
-    (the factor coefficient is Model A's 3D one), and the dense interface arrays of
+    (its assembly and fill coefficients are those of Model A's 3D fit before Model A's cone QP
+    was held in one m x m array, with which Model B's rows were fitted), and the dense
+    interface arrays of
     :func:`_interface_arrays` on its N1 N2 interface nodes, times the fraction of them held at
     once at the peak (``C_DENSE``, fitted)."""
     N1, N2, N3, N3b = case.N1, case.N2, case.N3, case.N3_body
     cells = (N1 - 1) * (N2 - 1) * ((N3 - 1) + (N3b - 1))
     n = 3 * N1 * N2 * (N3 - 1) + 3 * N1 * N2 * N3b
-    kA = ("shell", 3)
-    items = {"assembly": C_ASSEMBLY[kA] * cells,
-             "sparse factor fill": C_FILL[kA] * n ** (4.0 / 3.0),
-             **_interface_arrays(case, N1 * N2, 3, C_DENSE[("two-body", 3)]),
+    k = ("two-body", 3)
+    items = {"assembly": C_ASSEMBLY[k] * cells,
+             "sparse factor fill": C_FILL[k] * n ** (4.0 / 3.0),
+             **_interface_arrays(case, N1 * N2, 3, C_DENSE[k]),
              "fields/results": 3 * C_FIELDS * N1 * N2 * (N3 + N3b)}
     return MemoryEstimate(model="two-body", grid=(N1, N2, N3, N3b),
                           grid_names=("N1", "N2", "N3", "N3_body"), items=items, dim=3)
