@@ -13,17 +13,27 @@ from shellfriction.models.runtime import dense_size
 from shellfriction.solvers import threads
 
 
-def _machine(monkeypatch, cpus: int, running: int):
+def _machine(monkeypatch, cpus: int, running: int, here: int = 1):
     monkeypatch.setattr(threads.os, "sched_getaffinity", lambda pid: set(range(cpus)))
     line = f"0.50 0.40 0.30 {running}/321 4242\n"
     monkeypatch.setattr(threads, "open", lambda *a, **k: io.StringIO(line), raising=False)
+    monkeypatch.setattr(threads, "_running_here", lambda: here)
 
 
-@pytest.mark.parametrize("cpus, running, idle", [(2, 1, 2), (2, 2, 1), (2, 5, 1), (8, 3, 6),
-                                                 (1, 1, 1)])
-def test_idle_cpus_are_the_cpus_less_the_other_running_threads(monkeypatch, cpus, running, idle):
-    _machine(monkeypatch, cpus, running)
+@pytest.mark.parametrize("cpus, running, here, idle",
+                         [(2, 1, 1, 2), (2, 2, 1, 1), (2, 5, 1, 1), (8, 3, 1, 6), (1, 1, 1, 1),
+                          # this process's own BLAS threads still spinning are not "others"
+                          (2, 2, 2, 2), (4, 4, 3, 3)])
+def test_idle_cpus_are_the_cpus_less_the_other_processes_running_threads(monkeypatch, cpus,
+                                                                         running, here, idle):
+    _machine(monkeypatch, cpus, running, here)
     assert threads.idle_cpus() == idle
+
+
+def test_idle_cpus_on_this_machine_are_within_its_cpus():
+    import os
+    assert threads._running_here() >= 1
+    assert 1 <= threads.idle_cpus() <= len(os.sched_getaffinity(0))
 
 
 def test_auto_gives_small_solves_one_thread_and_large_ones_the_idle_cores(monkeypatch):

@@ -7,10 +7,11 @@ The number is ``SHELLFRICTION_BLAS_THREADS``: an integer, or ``auto`` (the defau
 gives one thread to a solve whose largest dense block has fewer than :data:`AUTO_MIN_DENSE`
 unknowns (there one thread is as fast, and every small solve of a sweep or a test stays
 single-threaded), and to a larger one the cores that are idle as it starts: the CPUs this
-process may run on less the other threads running on the machine at that moment (the
-instantaneous count of ``/proc/loadavg``, not the load average, which lags by a minute and
-would count this process's own previous solve); one thread where that cannot be read. A
-sweep's workers are pinned to one (:data:`~shellfriction.studies.tasks.PIN_ENV`).
+process may run on less the threads of other processes running at that moment (the
+instantaneous count of ``/proc/loadavg`` less this process's own running threads, which may
+include BLAS threads still spinning after a previous call; not the load average, which lags
+by a minute and would count this process's own previous solve); one thread where that cannot
+be read. A sweep's workers are pinned to one (:data:`~shellfriction.studies.tasks.PIN_ENV`).
 """
 
 from __future__ import annotations
@@ -33,10 +34,27 @@ MAX_BLAS_THREADS = 4096
 AUTO_MIN_DENSE = 4096
 
 
+def _running_here() -> int:
+    """The threads of this process that are running now (state R in /proc/self/task, the
+    caller among them; the BLAS threads of a previous call may still be spinning), at least 1."""
+    n = 0
+    try:
+        tasks = os.listdir("/proc/self/task")
+    except OSError:                                         # pragma: no cover - not Linux
+        return 1
+    for t in tasks:
+        try:
+            with open(f"/proc/self/task/{t}/stat") as f:
+                n += f.read().rsplit(")", 1)[1].split()[0] == "R"
+        except (OSError, IndexError):                       # the thread has ended
+            continue
+    return max(n, 1)
+
+
 def idle_cpus() -> int:
-    """The CPUs this process may run on (its affinity) less the other threads running on the
-    machine now (``/proc/loadavg``'s running count, less the caller), at least 1; 1 where the
-    count cannot be read."""
+    """The CPUs this process may run on (its affinity) less the threads of other processes
+    running on the machine now (``/proc/loadavg``'s running count less this process's own
+    running threads), at least 1; 1 where the count cannot be read."""
     try:
         ncpu = len(os.sched_getaffinity(0))
     except (AttributeError, OSError):                       # pragma: no cover - not Linux
@@ -46,7 +64,7 @@ def idle_cpus() -> int:
             running = int(f.read().split()[3].split("/")[0])
     except (OSError, ValueError, IndexError):               # pragma: no cover - not Linux
         return 1
-    return max(1, min(ncpu, ncpu - (running - 1)))
+    return max(1, min(ncpu, ncpu - max(0, running - _running_here())))
 
 
 def blas_threads(dense_size: int = 0) -> int:
