@@ -72,3 +72,13 @@ def test_a_solve_records_the_threads_it_ran_with(monkeypatch, model):
     assert solve(Case(N2=21, N3=7), model=model).extra["blas_threads"] == 2
     monkeypatch.delenv(threads.BLAS_THREADS_ENV)
     assert solve(Case(N2=21, N3=7), model=model).extra["blas_threads"] == 1     # auto, small
+
+
+def test_a_process_running_for_a_moment_is_not_load(monkeypatch):
+    """The least of the looks counts: one look that sees another process running leaves the
+    second core to the solve."""
+    monkeypatch.setattr(threads.os, "sched_getaffinity", lambda pid: {0, 1})
+    monkeypatch.setattr(threads, "_running_here", lambda: 1)
+    looks = iter(["0 0 0 2/99 1\n"] + ["0 0 0 1/99 1\n"] * 10)
+    monkeypatch.setattr(threads, "open", lambda *a, **k: io.StringIO(next(looks)), raising=False)
+    assert threads.idle_cpus() == 2

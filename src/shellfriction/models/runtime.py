@@ -15,8 +15,10 @@ nodes of a 3D foundation:
   larger dense matrices, fitted on N2 = 501, 1001, 2501); Model B is :data:`HARD_FACTOR` times
   slower where the loads come near the capstan bound (the Tresca fixed point and its
   interior-point steps: the ratio's logarithm above :data:`HARD_SHARE` of the bound's);
-* 3D: the whole solve, :data:`C_3D` · m^1.8 for Model A (fitted from 9 x 33 x 9 to 33 x 129 x 33),
-  :data:`B_OVER_A_3D` times that for Model B.
+* 3D: the whole solve, :data:`C_3D` · m^1.8 for Model A (anchored at 17 x 65 x 17; the measured
+  growth from 13 x 49 x 13 to 33 x 129 x 33 is m^1.68, so the larger grids are overestimated a
+  little, and more where the idle second core is used), :data:`B_OVER_A_3D` times that for
+  Model B.
 
 :func:`warn_if_long` issues :class:`~shellfriction.errors.LongRunWarning` (one line on the
 command line) when the estimate exceeds :data:`LONG_RUN_SECONDS`.
@@ -43,9 +45,11 @@ C_DENSE = {"shell": 0.6e-9, "two-body": 1.7e-9}
 #: Model B near the capstan bound (log ratio over log bound above HARD_SHARE): this many times
 HARD_FACTOR = 8.0
 HARD_SHARE = 0.25
-#: s per m^1.8 of a 3D Model A solve (m foundation nodes), and Model B's factor on it
-C_3D = 10.9 / 18785 ** 1.8
-B_OVER_A_3D = 2.0
+#: s per m^1.8 of a 3D Model A solve (m foundation nodes; 5.5 s at 17 x 65 x 17, one BLAS
+#: thread, 2026-12-22: 206 s at 33 x 129 x 33, where one thread measured 190 s), and Model B's
+#: factor on it (1.1-1.2 measured at 17 x 65 x 17 x 5)
+C_3D = 5.52 / 18785 ** 1.8
+B_OVER_A_3D = 1.2
 
 
 @dataclass(frozen=True)

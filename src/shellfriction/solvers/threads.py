@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import time
 
 from ..errors import ParameterError
 
@@ -32,6 +33,8 @@ MAX_BLAS_THREADS = 4096
 #: from which ``auto`` may use more than one thread: 3D grids from about 21 x 81 (the README's
 #: Performance section measures both sides of it)
 AUTO_MIN_DENSE = 4096
+#: how many looks at the running threads :func:`idle_cpus` takes (the least count counts)
+SAMPLES = 5
 
 
 def _running_here() -> int:
@@ -54,17 +57,24 @@ def _running_here() -> int:
 def idle_cpus() -> int:
     """The CPUs this process may run on (its affinity) less the threads of other processes
     running on the machine now (``/proc/loadavg``'s running count less this process's own
-    running threads), at least 1; 1 where the count cannot be read."""
+    running threads, the least of :data:`SAMPLES` looks 2 ms apart), at least 1; 1 where the
+    count cannot be read."""
     try:
         ncpu = len(os.sched_getaffinity(0))
     except (AttributeError, OSError):                       # pragma: no cover - not Linux
         ncpu = os.cpu_count() or 1
-    try:
-        with open("/proc/loadavg") as f:
-            running = int(f.read().split()[3].split("/")[0])
-    except (OSError, ValueError, IndexError):               # pragma: no cover - not Linux
-        return 1
-    return max(1, min(ncpu, ncpu - max(0, running - _running_here())))
+    others = None
+    for k in range(SAMPLES):                    # the least of a few looks: a process that runs
+        if k:                                   # for a moment (a shell command) is not load
+            time.sleep(0.002)
+        try:
+            with open("/proc/loadavg") as f:
+                running = int(f.read().split()[3].split("/")[0])
+        except (OSError, ValueError, IndexError):           # pragma: no cover - not Linux
+            return 1
+        n = max(0, running - _running_here())
+        others = n if others is None else min(others, n)
+    return max(1, min(ncpu, ncpu - others))
 
 
 def blas_threads(dense_size: int = 0) -> int:
