@@ -7,8 +7,6 @@ interface's size.
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
@@ -43,12 +41,17 @@ def add_sparse(J: np.ndarray, rows, col0: int, M) -> None:
 
 
 def dense_step(J: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The Newton step J⁻¹ b by LAPACK's LU (J is overwritten). An ill-conditioned system (a
-    rigid mode that the guessed stick set does not hold) is no error here: Newton rejects a
-    useless step."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", sla.LinAlgWarning)
-        return sla.solve(J, b, overwrite_a=True, check_finite=False)
+    """The Newton step J⁻¹ b by LAPACK's LU, getrf/getrs (J is overwritten; a C-ordered J is
+    factorised as its F-ordered transpose and solved with trans = 1, so that it is not copied).
+    An ill-conditioned system (a rigid mode that the guessed stick set does not hold) is no
+    error here: Newton rejects a useless step; an exactly singular one raises LinAlgError."""
+    J = np.asarray(J, dtype=float)
+    c_order = J.flags.c_contiguous and not J.flags.f_contiguous
+    lu, piv, info = sla.lapack.dgetrf(J.T if c_order else J, overwrite_a=1)
+    if info > 0:
+        raise np.linalg.LinAlgError(f"singular Newton matrix (U[{info - 1}, {info - 1}] = 0)")
+    x, info = sla.lapack.dgetrs(lu, piv, np.asarray(b, dtype=float), trans=1 if c_order else 0)
+    return x
 
 
 def interface_newton(I, z0: np.ndarray, tol: float, max_iter: int,

@@ -223,7 +223,7 @@ def _add(F, r, c, U, lower):
         return
     cr = _runs(c)
     rr = _runs(r)
-    if len(rr) * len(cr) <= 2048:
+    if len(rr) * len(cr) <= 256:                  # (measured: 2048 was slower in 3D)
         for s, t in cr:
             cs = slice(c[s], c[s] + t - s)
             for a, b in rr:
