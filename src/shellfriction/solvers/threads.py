@@ -63,18 +63,17 @@ def idle_cpus() -> int:
         ncpu = len(os.sched_getaffinity(0))
     except (AttributeError, OSError):                       # pragma: no cover - not Linux
         ncpu = os.cpu_count() or 1
-    others = None
-    for k in range(SAMPLES):                    # the least of a few looks: a process that runs
-        if k:                                   # for a moment (a shell command) is not load
+    others = []                                 # the least of a few looks counts: a process
+    for k in range(SAMPLES):                    # that runs for a moment (a command) is not load
+        if k:
             time.sleep(0.002)
         try:
             with open("/proc/loadavg") as f:
                 running = int(f.read().split()[3].split("/")[0])
         except (OSError, ValueError, IndexError):           # pragma: no cover - not Linux
             return 1
-        n = max(0, running - _running_here())
-        others = n if others is None else min(others, n)
-    return max(1, min(ncpu, ncpu - others))
+        others.append(max(0, running - _running_here()))
+    return max(1, min(ncpu, ncpu - min(others)))
 
 
 def blas_threads(dense_size: int = 0) -> int:

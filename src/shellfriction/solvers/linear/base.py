@@ -139,11 +139,14 @@ class FactorizationBase:
     def release_schur(self):
         self.refuse_schur("release_schur()")
 
-    def refuse_released(self, what):
-        """ParameterError: the Schur complement was handed over by release_schur()."""
-        raise ParameterError("schur", "released", "a Schur complement still held",
-                             f"{what} needs the Schur complement, which release_schur() handed "
-                             f"over (backend {self.backend!r})")
+    def held_schur(self, what):
+        """The Schur complement the factorisation holds (``_S``), or the ParameterError of
+        ``what`` where release_schur() has handed it over."""
+        if getattr(self, "_S", None) is None:
+            raise ParameterError("schur", "released", "a Schur complement still held",
+                                 f"{what} needs the Schur complement, which release_schur() "
+                                 f"handed over (backend {self.backend!r})")
+        return self._S
 
     def condensed_rhs(self, b):
         self.refuse_schur("condensed_rhs()")
@@ -180,16 +183,14 @@ class InteriorSchur(FactorizationBase):
                          memory_bytes=self._inner.info.get("memory_bytes", 0) + S.nbytes)
 
     def schur(self, copy: bool = True):
-        if self._S is None:
-            self.refuse_released("schur()")
-        return self._S.copy() if copy else self._S
+        S = self.held_schur("schur()")
+        return S.copy() if copy else S
 
     def release_schur(self):
         """S (symmetric, writable) handed over: the factorisation drops its reference; then
         schur() and solve() refuse, condensed_rhs() and recover() still work."""
-        if self._S is None:
-            self.refuse_released("release_schur()")
-        S, self._S = self._S, None
+        S = self.held_schur("release_schur()")
+        self._S = None
         return S
 
     def condensed_rhs(self, b):
@@ -212,9 +213,7 @@ class InteriorSchur(FactorizationBase):
 
         b = np.asarray(b, float)
         if self._S_chol is None:
-            if self._S is None:
-                self.refuse_released("solve()")
-            self._S_chol = sla.cho_factor(self._S)
+            self._S_chol = sla.cho_factor(self.held_schur("solve()"))
         x_c = sla.cho_solve(self._S_chol, self.condensed_rhs(b))
         self.n_solves -= 1 if b.ndim == 1 else b.shape[1]      # counted once below
         return self.recover(b, x_c)

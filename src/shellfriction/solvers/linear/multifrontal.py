@@ -441,9 +441,7 @@ class StructuredCholesky(FactorizationBase):
                                  "created with keep= (schur=) the index set")
 
     def _schur_full(self, what):
-        S = self._S
-        if S is None:
-            self.refuse_released(what)
+        S = self.held_schur(what)
         if not self._S_full:                   # lower triangle -> symmetric, block by block
             m = S.shape[0]
             for j0 in range(0, m, 1024):
@@ -469,8 +467,9 @@ class StructuredCholesky(FactorizationBase):
         """S (m x m, symmetric, F-ordered, writable) handed over: the caller may overwrite it,
         the factorisation keeps no reference; then schur() and solve() refuse, condensed_rhs()
         and recover() (the interior factor only) still work."""
-        self.schur(copy=False)                     # the same checks; S made symmetric
-        S, self._S = self._S, None
+        self._need_keep("release_schur()")
+        S = self._schur_full("release_schur()")      # made symmetric first
+        self._S = None
         return S
 
     def condensed_rhs(self, b):
