@@ -113,14 +113,28 @@ def _per_cell_K(B):
                          shape=(d * nn, d * nn)).tocsr()
 
 
-def test_x1_repetition_of_element_matrices_only_where_the_chart_repeats():
-    # a cylinder repeats along x¹: one layer of element matrices serves all, and K is the
-    # per-cell one; a tapering limb does not, and is assembled cell by cell
+def test_repetition_of_element_matrices_only_where_the_chart_repeats():
+    # an elliptic cylinder repeats along x¹: one layer of element matrices serves all, and K
+    # is the per-cell one; a circular cylinder along x¹ and x² (its metric to rounding), so
+    # does the circle in the plane along x²; a tapering limb does not, and is assembled cell
+    # by cell
     cyl = solid(Extruded(Ellipse(2.0, 1.5), 3.0), 0.8, (5, 9, 4))
-    assert cyl._x1_slab() == 8 * 3
+    assert cyl._repeating_axes() == (0,)
     K = cyl.K
     K0 = _per_cell_K(cyl)
     assert abs(K - K0).max() <= 1e-14 * abs(K0).max()
+    round_cyl = solid(Extruded(Ellipse(2.0, 2.0), 3.0), 0.8, (5, 9, 4))
+    assert round_cyl._repeating_axes() == (0, 1)
+    assert abs(round_cyl.K - _per_cell_K(round_cyl)).max() <= 1e-14 * abs(round_cyl.K).max()
+    sec = CrossSection(Ellipse(2.0, 2.0))
+    (l2, h2), = sec.bounds
+    g = StructuredGrid((11, 4), (l2, -0.8), (h2, 0.0), ("x2", "x3"))
+    circle = ElasticBody(FoundationChart(sec, 0.8), g, *lame(1000.0, 0.3))
+    assert circle._repeating_axes() == (0,)
+    assert abs(circle.K - _per_cell_K(circle)).max() <= 1e-14 * abs(circle.K).max()
+    ellipse = ElasticBody(FoundationChart(CrossSection(Ellipse(2.0, 1.5)), 0.8), g,
+                          *lame(1000.0, 0.3))
+    assert ellipse._repeating_axes() == ()
     limb = solid(Limb(2.0, 2.5, 4.0, a_end=1.6, b_end=2.0, bulge=0.1), 1.0, (4, 7, 3))
-    assert limb._x1_slab() == 0
+    assert limb._repeating_axes() == ()
     assert abs(limb.K - _per_cell_K(limb)).max() <= 1e-14 * abs(limb.K).max()

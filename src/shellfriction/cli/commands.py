@@ -70,7 +70,7 @@ def build_parser() -> Parser:
     """The parser of every command (each adds its own subparser)."""
     from .. import __version__
 
-    epilog = keys_help()
+    epilog = keys_help                   # formatted when a help is printed
     import shutil
 
     width = min(92, max(60, shutil.get_terminal_size((100, 24)).columns - 2))

@@ -22,7 +22,7 @@ log = logging.getLogger("shellfriction")
 NAMES = ("capstan", "thick-body", "rod", "general-surface", "coulomb", "kikuchi-oden")
 
 
-def add_infer(sub, epilog: str) -> None:
+def add_infer(sub, epilog) -> None:
     """The ``infer-friction`` subcommand's arguments."""
     p = sub.add_parser("infer-friction", help="the coefficient of friction of a measured "
                        "T_max/T_0 (a capstan test inverted), per law and closed form",

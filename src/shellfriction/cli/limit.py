@@ -33,7 +33,7 @@ def search_args(p) -> None:
     memory_arg(p)
 
 
-def add_limit(sub, epilog: str) -> None:
+def add_limit(sub, epilog) -> None:
     """The ``limit`` subcommand's arguments."""
     p = sub.add_parser("limit", help="the largest tau_max/tau_0 with a static equilibrium "
                        "held by friction (a capstan test run forwards)",

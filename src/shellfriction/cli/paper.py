@@ -9,7 +9,7 @@ from .options import (HELP_FORMAT, common_args, memory_arg, memory_option, out_d
 from .parser import positive_int
 
 
-def add_paper(sub, epilog: str) -> None:
+def add_paper(sub, epilog) -> None:
     """The ``paper`` subcommand's arguments."""
     p = sub.add_parser("paper", help="regenerate the paper's Figs. 4-11 and a report",
                        formatter_class=HELP_FORMAT)

@@ -43,7 +43,18 @@ def _all_options(parser) -> list:
 
 class Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line, ``shellfriction: error: ...``, exit 2 (a
-    misspelt choice or option gets "did you mean ...?")."""
+    misspelt choice or option gets "did you mean ...?"). ``epilog`` may be a callable that
+    returns it: it is then called when the help is formatted (the case keys' table of
+    :func:`keys_help` costs a command that prints no help 25 ms)."""
+
+    def __init__(self, *args, epilog=None, **kwargs):
+        self._epilog_of = epilog if callable(epilog) else None
+        super().__init__(*args, epilog=None if callable(epilog) else epilog, **kwargs)
+
+    def format_help(self):
+        if self._epilog_of is not None:
+            self.epilog, self._epilog_of = self._epilog_of(), None
+        return super().format_help()
 
     def error(self, message):
         m = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)", message)

@@ -11,7 +11,7 @@ from .options import HELP_FORMAT, common_args, out_dir, out_path, units_arg
 log = logging.getLogger("shellfriction")
 
 
-def add_plot(sub, epilog: str) -> None:
+def add_plot(sub, epilog) -> None:
     """The ``plot`` subcommand's arguments."""
     p = sub.add_parser("plot", help="plot a result file (.nc) or a sweep directory",
                        formatter_class=HELP_FORMAT)

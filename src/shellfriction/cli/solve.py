@@ -13,7 +13,7 @@ from .text import compare_text, summary_text
 log = logging.getLogger("shellfriction")
 
 
-def add_solve(sub, epilog: str) -> None:
+def add_solve(sub, epilog) -> None:
     """The ``solve`` subcommand's arguments."""
     p = sub.add_parser("solve", help="solve one case with Model A (shell) or B (two-body)",
                        description="Solve one case and print its summary on stdout.",
@@ -34,7 +34,7 @@ def add_solve(sub, epilog: str) -> None:
     common_args(p)
 
 
-def add_compare(sub, epilog: str) -> None:
+def add_compare(sub, epilog) -> None:
     """The ``compare`` subcommand's arguments."""
     p = sub.add_parser("compare", help="solve both models and print the relative errors",
                        description="Solve both models and print the paper's relative error "

@@ -16,7 +16,7 @@ from .text import sweep_loads_table
 log = logging.getLogger("shellfriction")
 
 
-def add_sweep(sub, epilog: str) -> None:
+def add_sweep(sub, epilog) -> None:
     """The ``sweep`` subcommand's arguments."""
     p = sub.add_parser("sweep", help="sweep one parameter (any key or delta_* key)",
                        description="Run one case per value of one parameter; one JSON file per "

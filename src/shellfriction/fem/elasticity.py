@@ -43,6 +43,10 @@ from .element_trust import ELEMENTS, warn_if_locking
 from .macro import MacroQ1P0
 from .mixed import MixedQ2P1
 
+#: relative difference (of an array's largest entry) below which the chart's quantities count
+#: as equal along an axis, so that one cell's element matrix serves the cells along it
+REPEAT_RTOL = 64 * np.finfo(float).eps
+
 _GAUSS2 = np.array([-1.0, 1.0]) / np.sqrt(3.0)
 #: 2D face aliases kept from the plane code: x² = -π/2 is "left", x² = +π/2 "right"
 FACE_ALIASES = {"left": "x2-", "right": "x2+"}
@@ -242,40 +246,45 @@ class ElasticBody:
         C *= np.broadcast_to(wq, (n, nq))[:, :, None, None]
         return np.einsum("eqkm,eqkn->emn", Em, C @ Em, optimize=True)
 
-    def _x1_slab(self) -> int:
-        """The number of cells in one x¹ layer of a 3D body whose element matrices repeat along
-        x¹ (0 if they do not): the chart's metric, inverse, √g and Christoffel symbols at the
-        Gauss points are the same in every x¹ layer (compared exactly; e.g. a cylinder) and
-        the x¹ cells are equal (materials vary along x³ only)."""
+    def _repeating_axes(self) -> tuple:
+        """The axes other than x³ along which every cell's element matrix equals its
+        neighbour's: the chart's metric, inverse, √g and Christoffel symbols at the Gauss points
+        are the same along the axis to rounding (within :data:`REPEAT_RTOL` of each array's
+        largest entry: a circle's metric a²(sin² + cos²) varies in its last bits; e.g. x² on a
+        circle, x¹ on a cylinder, both on a circular cylinder) and the cells along it are equal
+        (materials vary along x³ only)."""
         g = self.grid
-        if self.dim != 3 or g.periodic[0] or g.cell_shape[0] < 2:
-            return 0
-        h1 = g.cell_sizes(0)
-        if not (h1 == h1[0]).all():
-            return 0
         G, _ = self._gauss_geometry
-        for A in (G.g, G.ginv, G.sqrt_g, G.Gamma):          # trailing axes: (x¹, x², x³) points
-            if not (A == A[..., :1, :, :]).all():
-                return 0
-        return int(np.prod(g.cell_shape[1:]))
+        out = []
+        for k in range(g.dim - 1):
+            h = g.cell_sizes(k)
+            if g.cell_shape[k] < 2 or not (h == h[0]).all():
+                continue
+            if all(np.abs(A - np.take(A, [0], axis=A.ndim - g.dim + k)).max()  # points trail
+                   <= REPEAT_RTOL * np.abs(A).max() for A in (G.g, G.ginv, G.sqrt_g, G.Gamma)):
+                out.append(k)
+        return tuple(out)
 
     @cached_property
     def K(self) -> sp.csr_matrix:
         """Stiffness matrix (n_dofs × n_dofs, CSR) in the grid's DOF order, from
-        :meth:`element_matrices`; where they repeat along x¹ (:meth:`_x1_slab`) those of one
-        x¹ layer of cells serve every layer. Element "q2p1": :attr:`shellfriction.fem.mixed.
-        MixedQ2P1.K`."""
+        :meth:`element_matrices`; along the axes where they repeat (:meth:`_repeating_axes`)
+        those of the first cells serve every cell. Element "q2p1": :attr:`shellfriction.fem.
+        mixed.MixedQ2P1.K`."""
         if self.mixed is not None:
             return self.mixed.K
         cells = self._cells
         ne, nc = cells.shape
         d, nn = self.dim, self.grid.n_nodes
         m = d * nc
-        slab = self._x1_slab()
-        n_eval = slab or ne
-        Ke = np.concatenate([self.element_matrices(np.arange(s, min(n_eval, s + self.chunk)))
-                             for s in range(0, n_eval, self.chunk)])
-        vals = np.broadcast_to(Ke, (ne // n_eval,) + Ke.shape).ravel()
+        lo = self.grid.cell_index()
+        rep = list(self._repeating_axes())
+        lo[rep] = 0                                          # each cell's representative
+        own = np.ravel_multi_index(tuple(lo), self.grid.cell_shape)
+        sel = np.unique(own)
+        Ke = np.concatenate([self.element_matrices(sel[s:s + self.chunk])
+                             for s in range(0, sel.size, self.chunk)])
+        vals = Ke[np.searchsorted(sel, own)].ravel() if sel.size < ne else Ke.ravel()
         dofs = (np.arange(d)[None, :, None] * nn + cells[:, None, :]).reshape(ne, m)
         K = sp.coo_matrix((vals, (np.repeat(dofs, m, axis=1).ravel(),
                                   np.tile(dofs, (1, m)).ravel())), shape=(d * nn, d * nn)).tocsr()

@@ -309,12 +309,37 @@ class SurfaceGeometry:
 
 
 def stack_inv(M):
-    """Inverse of a stack of small matrices M[i, j, n]."""
-    return np.moveaxis(np.linalg.inv(np.moveaxis(M, -1, 0)), 0, -1)
+    """Inverse of a stack of small matrices M[i, j, n]: the adjugate over the determinant for
+    1 x 1 to 3 x 3 (elementwise over the stack, several times faster than a batched LU),
+    numpy.linalg.inv for larger ones or where a determinant vanishes (which then raises)."""
+    k = M.shape[0]
+    det = stack_det(M) if k <= 3 else None
+    if det is None or not np.all(det != 0):
+        return np.moveaxis(np.linalg.inv(np.moveaxis(M, -1, 0)), 0, -1)
+    if k == 1:
+        return 1.0 / M
+    if k == 2:
+        return np.array([[M[1, 1], -M[0, 1]], [-M[1, 0], M[0, 0]]]) / det
+    adj = np.empty_like(M)
+    for i in range(3):
+        for j in range(3):                 # adj[j, i] = cofactor (i, j)
+            r, c = [(i + 1) % 3, (i + 2) % 3], [(j + 1) % 3, (j + 2) % 3]
+            adj[j, i] = M[r[0], c[0]] * M[r[1], c[1]] - M[r[0], c[1]] * M[r[1], c[0]]
+    return adj / det
 
 
 def stack_det(M):
-    """Determinant of a stack of small matrices M[i, j, n] (shape (n,))."""
+    """Determinant of a stack of small matrices M[i, j, n] (shape (n,)): by the explicit
+    formula for 1 x 1 to 3 x 3, numpy.linalg.det for larger ones."""
+    k = M.shape[0]
+    if k == 1:
+        return M[0, 0].copy()
+    if k == 2:
+        return M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
+    if k == 3:
+        return (M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
+                - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
+                + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
     return np.linalg.det(np.moveaxis(M, -1, 0))
 
 

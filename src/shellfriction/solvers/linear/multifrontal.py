@@ -4,11 +4,8 @@ The unknowns of A (n x n, sparse, symmetric positive definite) sit on the nodes 
 grid: ``coords`` (n, d), d = 2 or 3, holds the integer grid node of every unknown (several
 unknowns -- the displacement components -- may share a node).
 
-Ordering (:func:`dissection_tree`): geometric nested dissection of the node box. A box of nodes is
-split across its longest extent by the plane of nodes in its middle; nodes on one side that A
-couples to the other side (a stencil wider than one cell) join the separator, so the separator
-separates in A's graph whatever the stencil; both halves are ordered recursively, then the
-separator. Boxes of at most ``leaf`` nodes are eliminated whole. The unknowns ``keep`` (any index
+Ordering (:mod:`shellfriction.solvers.linear.dissection`): geometric nested dissection of the
+node box; boxes of at most ``leaf`` nodes are eliminated whole. The unknowns ``keep`` (any index
 set, in any order, e.g. the contact face) are left out of the recursion and form the root front,
 so that the root's update matrix *is* the Schur complement
 
@@ -33,7 +30,6 @@ forward and backward through the tree with BLAS-3 for blocks of right-hand sides
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
@@ -42,153 +38,14 @@ from scipy.linalg import blas, lapack
 
 from ...errors import ParameterError, SolverError
 from .base import FactorizationBase
+from .dissection import DEFAULT_LEAF, DissectionTree, check_inputs, dissection_tree
 
-#: default maximal number of grid nodes in a leaf box (eliminated whole), see benchmarks/
-DEFAULT_LEAF = 64
+__all__ = ["DEFAULT_LEAF", "DissectionTree", "NotPositiveDefiniteError", "StructuredCholesky",
+           "dissection_tree"]
 
 
 class NotPositiveDefiniteError(SolverError, ValueError):
     """A pivot block of the Cholesky factorisation is not positive definite."""
-
-
-@dataclass
-class Front:
-    """One front of the assembly tree: it eliminates the unknowns at positions p0 .. p1-1 of the
-    elimination order; ``boundary`` (sorted positions > p1 - 1) are the rows of L below them."""
-
-    p0: int
-    p1: int
-    children: list
-    depth: int
-    box: tuple                      # (lowest, highest) grid node of its nodes, for messages
-    boundary: np.ndarray = field(default=None, repr=False)
-
-
-@dataclass
-class DissectionTree:
-    """The elimination order and assembly tree. ``perm[p]`` is the unknown at position p;
-    ``fronts`` are in postorder (children before parents, the root last); if ``n_keep`` > 0 the
-    root front holds the ``keep`` unknowns, in the given order, at positions n - n_keep .. n-1."""
-
-    perm: np.ndarray
-    fronts: list
-    n_keep: int
-    leaf: int
-
-
-def _check_inputs(A, coords, keep):
-    if not sp.issparse(A) or A.ndim != 2 or A.shape[0] != A.shape[1]:
-        raise ParameterError("A", type(A).__name__, "a square scipy.sparse matrix")
-    n = A.shape[0]
-    coords = np.asarray(coords)
-    if coords.ndim != 2 or coords.shape[0] != n or coords.shape[1] not in (1, 2, 3) \
-            or not np.issubdtype(coords.dtype, np.integer):
-        raise ParameterError("coords", f"array of shape {coords.shape}, dtype {coords.dtype}",
-                             f"an integer array of shape ({n}, d), d = 2 or 3 (the grid node of "
-                             "each unknown)")
-    if keep is not None:
-        keep = np.asarray(keep)
-        if keep.ndim != 1 or (keep.size and not np.issubdtype(keep.dtype, np.integer)):
-            raise ParameterError("keep", f"array of shape {keep.shape}", "a 1-D integer index array")
-        keep = keep.astype(np.int64)
-        if keep.size and (keep.min() < 0 or keep.max() >= n):
-            raise ParameterError("keep", f"indices in [{keep.min()}, {keep.max()}]", f"[0, {n - 1}]")
-        if np.unique(keep).size != keep.size:
-            raise ParameterError("keep", "an index array with repeated entries", "distinct indices")
-    return n, coords.astype(np.int64), keep
-
-
-def _gather(indptr, indices, rows):
-    """indices[indptr[r]:indptr[r+1]] for all r in rows, concatenated."""
-    counts = indptr[rows + 1] - indptr[rows]
-    total = int(counts.sum())
-    if total == 0:
-        return indices[:0]
-    offs = np.repeat(indptr[rows] - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
-    return indices[offs + np.arange(total)]
-
-
-def dissection_tree(A, coords, keep=None, leaf: int = DEFAULT_LEAF) -> DissectionTree:
-    """Geometric nested-dissection order of A's unknowns on the grid ``coords`` with the ``keep``
-    unknowns last (see the module docstring). Also the order SuperLU uses with a structure."""
-    n, coords, keep = _check_inputs(A, coords, keep)
-    if isinstance(leaf, bool) or not isinstance(leaf, (int, np.integer)) or leaf < 1:
-        raise ParameterError("leaf", leaf, "integers >= 1 (grid nodes per leaf box)")
-    in_rec = np.ones(n, bool)
-    if keep is not None:
-        in_rec[keep] = False
-    rec = np.flatnonzero(in_rec)
-    # grid nodes of the unknowns in the recursion, numbered in raster order of their coords
-    c = coords[rec]
-    lo = c.min(axis=0) if rec.size else np.zeros(coords.shape[1], np.int64)
-    key = np.ravel_multi_index((c - lo).T, tuple(c.max(axis=0) - lo + 1)) if rec.size else rec
-    ukey, node_of = np.unique(key, return_inverse=True)
-    node_of = node_of.ravel()
-    nn = ukey.size
-    first = np.zeros(nn, np.int64)
-    first[node_of] = np.arange(rec.size)
-    ncoord = c[first]                           # grid node of each node id
-    # node -> its unknowns (CSR), unknowns of a node in index order
-    order = np.lexsort((rec, node_of))
-    var_ptr = np.concatenate([[0], np.cumsum(np.bincount(node_of, minlength=nn))])
-    var_of_node = rec[order]
-    # node adjacency from A's pattern among the recursion's unknowns
-    Ar = sp.csr_matrix(A)[rec][:, rec].tocoo()
-    off = Ar.row != Ar.col
-    G = sp.csr_matrix((np.ones(int(off.sum()), np.int8), (node_of[Ar.row[off]],
-                       node_of[Ar.col[off]])), shape=(nn, nn))
-    G.sum_duplicates()
-    g_ptr, g_ind = G.indptr, G.indices
-    label = np.zeros(nn, np.int8)               # scratch: 1 left, 2 right
-    fronts: list[Front] = []
-    pieces: list[np.ndarray] = []
-    state = dict(pos=0)
-
-    def add_front(nodes, children, depth):
-        vars_ = _gather(var_ptr, var_of_node, nodes)
-        p0 = state["pos"]
-        state["pos"] += vars_.size
-        pieces.append(vars_)
-        box = (tuple(ncoord[nodes].min(0)), tuple(ncoord[nodes].max(0))) if nodes.size else ()
-        fronts.append(Front(p0, state["pos"], children, depth, box))
-        return len(fronts) - 1
-
-    def dissect(nodes, depth):
-        if nodes.size == 0:
-            return None
-        cc = ncoord[nodes]
-        ext = cc.max(axis=0) - cc.min(axis=0)
-        if nodes.size <= leaf or ext.max() < 2:
-            return add_front(nodes, [], depth)
-        dim = int(np.argmax(ext))
-        x = cc[:, dim]
-        mid = cc[:, dim].min() + ext[dim] // 2
-        left, right = nodes[x < mid], nodes[x > mid]
-        sep = nodes[x == mid]
-        # nodes of `right` coupled to `left` (a wider stencil) join the separator
-        label[left] = 1
-        label[right] = 2
-        nb = _gather(g_ptr, g_ind, left)
-        cross = np.unique(nb[label[nb] == 2])
-        label[nodes] = 0
-        if cross.size:
-            right = np.setdiff1d(right, cross, assume_unique=True)
-            sep = np.union1d(sep, cross)
-        kids = [k for k in (dissect(left, depth + 1), dissect(right, depth + 1)) if k is not None]
-        if sep.size == 0 and len(kids) == 1:
-            return kids[0]
-        return add_front(sep, kids, depth)
-
-    top = dissect(np.arange(nn), 1 if keep is not None and keep.size else 0)
-    if keep is not None and keep.size:
-        p0 = state["pos"]
-        pieces.append(keep)
-        fronts.append(Front(p0, n, [] if top is None else [top], 0, ("keep",)))
-    elif not fronts:
-        raise ParameterError("A", "an empty matrix", "n >= 1")
-    perm = np.concatenate(pieces)
-    assert perm.size == n
-    return DissectionTree(perm, fronts, 0 if keep is None else int(keep.size), int(leaf))
 
 
 def _symbolic(tree: DissectionTree, Lp: sp.csc_matrix):
@@ -208,6 +65,10 @@ def _runs(idx):
     positions in idx."""
     if idx.size == 0:
         return []
+    if idx.size <= 96:                  # a Python pass is cheaper than numpy calls here
+        v = idx.tolist()
+        cuts = [i for i in range(1, len(v)) if v[i] != v[i - 1] + 1]
+        return list(zip([0, *cuts], [*cuts, len(v)]))
     br = np.flatnonzero(np.diff(idx) != 1) + 1
     st = np.concatenate([[0], br])
     en = np.concatenate([br, [idx.size]])
@@ -259,7 +120,7 @@ class StructuredCholesky(FactorizationBase):
 
     def __init__(self, A, coords, *, keep=None, leaf: int = DEFAULT_LEAF):
         t0 = time.perf_counter()
-        n, coords, keep = _check_inputs(A, coords, keep)
+        n, coords, keep = check_inputs(A, coords, keep)
         A = sp.csr_matrix(A, dtype=float)
         scale = abs(A).max() if A.nnz else 0.0
         asym = abs(A - A.T).max() if A.nnz else 0.0

@@ -54,7 +54,7 @@ class SuperLUFactorization(FactorizationBase):
         else:
             interior = np.setdiff1d(np.arange(n), schur)
             if structure is not None:
-                from .multifrontal import dissection_tree
+                from .dissection import dissection_tree
                 order = dissection_tree(A, structure.nodes, keep=schur).perm
                 ordering = "geometric nested dissection, schur set last (NATURAL)"
             else:
