@@ -88,3 +88,56 @@ def test_glued_condensation_is_the_series_of_both_bodies_schur_complements(dim):
     np.testing.assert_allclose(I.P, P_ref[np.ix_(o, o)], rtol=0, atol=1e-10 * scale)
     np.testing.assert_allclose(I.p, p_ref[o], rtol=0, atol=1e-10 * np.abs(p_ref).max())
     assert np.abs(I.p).max() > 1e-3 * np.abs(gB).max()  # a real load, not zero to rounding
+
+
+def test_krylov_steps_reuse_the_last_lu_and_agree_with_it():
+    from shellfriction.models.model_b.step import KrylovSteps, dense_step
+
+    rng = np.random.default_rng(3)
+    n = 300
+    J0 = rng.standard_normal((n, n)) + n ** 0.5 * np.eye(n)
+    steps = KrylovSteps(min_size=0)
+    # a Newton-like sequence: small changes (GMRES on the first LU), then a large one (a new LU)
+    for k, change in enumerate([0.0, 1e-4, 3e-5, 0.5, 1e-5]):
+        J = J0 + change * np.linalg.norm(J0) / n * rng.standard_normal((n, n))
+        b = rng.standard_normal(n)
+        ref = np.linalg.solve(J, b)
+        x = steps(J.copy(), b)
+        assert np.linalg.norm(x - ref) <= 1e-11 * np.linalg.norm(ref), k
+        J0 = J
+    assert (steps.n_lu, steps.n_krylov) == (2, 3)
+    assert steps.krylov_iterations > 0
+    # below min_size every step is an LU; dense_step is the same LU
+    small = KrylovSteps(min_size=n + 1)
+    for _ in range(3):
+        J, b = J0 + 1e-6 * rng.standard_normal((n, n)), rng.standard_normal(n)
+        np.testing.assert_allclose(small(J.copy(), b), dense_step(J.copy(), b), rtol=1e-12)
+    assert (small.n_lu, small.n_krylov) == (3, 0)
+
+
+@pytest.mark.parametrize("law", ["kikuchi-oden", "coulomb"])
+def test_model_b_with_krylov_steps_is_model_b_with_lu_steps(monkeypatch, law):
+    # the 3D test case's interface is below MIN_KRYLOV: lower it, so that the reused LU serves,
+    # and compare with every step factorised
+    import shellfriction.models.model_b.step as step
+
+    case = Case(nu_F=0.3, epsilon=1e-6, **CASES[3])
+    monkeypatch.setattr(step, "MIN_KRYLOV", 0)
+    counts = []
+    real = step.KrylovSteps.__call__
+
+    def spy(self, J, b):
+        x = real(self, J, b)
+        counts.append(self.n_krylov)
+        return x
+
+    monkeypatch.setattr(step.KrylovSteps, "__call__", spy)
+    a = tb.solve_condensed(case, law=law)
+    assert max(counts) > 0, "some steps by GMRES"
+    monkeypatch.setattr(step, "MIN_KRYLOV", 10**9)
+    counts.clear()
+    b = tb.solve_condensed(case, law=law)
+    assert max(counts) == 0
+    for key in ("u1", "u2", "u3", "v1", "v2", "pressure", "shear", "friction_force"):
+        x, y = np.asarray(a.contact[key]), np.asarray(b.contact[key])
+        assert np.abs(x - y).max() <= 1e-9 * np.abs(y).max(), key
