@@ -236,13 +236,15 @@ def test_failed_write_leaves_no_partial_file(tmp_path, capsys, monkeypatch):
     file behind, and the CLI reports it in one line."""
     xr = pytest.importorskip("xarray")
 
-    def half_written(self, path=None, *args, **kw):
+    from shellfriction.results import ncwrite
+
+    def half_written(path, spec):
         if hasattr(path, "write"):                   # a writer that goes through a buffer
             path.write(b"\x89HDF\r\n\x1a\n half a file")
         else:
             Path(path).write_bytes(b"\x89HDF\r\n\x1a\n half a file")
         raise OSError(28, "No space left on device")
-    monkeypatch.setattr(xr.Dataset, "to_netcdf", half_written)
+    monkeypatch.setattr(ncwrite, "write_spec", half_written)
     rc, out, err = run(capsys, "solve", *TINY, "--out", tmp_path, "--json")
     assert rc == 2                                   # an output error, not a bug (was 1)
     line = assert_one_error_line(rc, out, err, prefix="shellfriction: error: ")

@@ -22,7 +22,7 @@ import pytest
 
 from shellfriction.infra import atomic
 from shellfriction.config import case as config
-from shellfriction.results import files as io, netcdf as netcdf_io, provenance
+from shellfriction.results import files as io, ncwrite, netcdf as netcdf_io, provenance
 from shellfriction.models import model_a as shell_model
 from shellfriction.models.model_b import solver as two_body
 from shellfriction.errors import ParameterError, ShellFrictionError, SolverError
@@ -376,15 +376,15 @@ def test_generic_contact_and_body_entries(shell, tmp_path):
 
 
 def test_failure_mid_write_leaves_nothing(shell, tmp_path, monkeypatch):
-    def boom(self, path, *a, **kw):
-        if hasattr(path, "write"):               # the in-memory file of the h5netcdf engine
+    def boom(path, spec):
+        if hasattr(path, "write"):               # the in-memory file of the h5netcdf writer
             path.write(b"CDF partial")
         else:
             with open(path, "wb") as f:
                 f.write(b"CDF partial")
         raise OSError(errno.ENOSPC, "disk full")
 
-    monkeypatch.setattr(xr.Dataset, "to_netcdf", boom)
+    monkeypatch.setattr(ncwrite, "write_spec", boom)
     final = tmp_path / "r.nc"
     with pytest.raises(OSError, match="disk full") as ei:
         io.write_netcdf(shell, final)
@@ -400,8 +400,14 @@ def test_failure_mid_write_leaves_nothing(shell, tmp_path, monkeypatch):
     assert [p.name for p in tmp_path.iterdir()] == ["r.nc"]
 
 
-def test_missing_xarray_is_actionable(shell, tmp_path, monkeypatch):
+def test_missing_io_extra_is_actionable(shell, tmp_path, monkeypatch):
+    # the file is written by h5netcdf alone: without xarray it is still written
     monkeypatch.setitem(sys.modules, "xarray", None)
+    io.write_netcdf(shell, tmp_path / "r.nc")
+    (tmp_path / "r.nc").unlink()
+    # without h5netcdf (and netCDF4) too, the error names the extra and nothing is written
+    monkeypatch.setitem(sys.modules, "h5netcdf", None)
+    monkeypatch.setitem(sys.modules, "netCDF4", None)
     with pytest.raises(ImportError, match=r"shellfriction\[io\]"):
         io.write_netcdf(shell, tmp_path / "r.nc")
     with pytest.raises(ImportError, match=r"shellfriction\[io\]"):
@@ -631,12 +637,12 @@ def test_netcdf_library_failure_is_one_clean_error(shell, tmp_path, monkeypatch)
     out = tmp_path / "out"
     before = _previous_set(shell, out)
 
-    def hdf5_full(self, path, *a, **kw):
+    def hdf5_full(path, spec):
         raise RuntimeError("Can't write data (file write failed: time = now\n, filename = "
                            "'x.nc', file descriptor = 3, errno = 28, error message = 'No space "
                            "left on device', buf = 0x1)")
 
-    monkeypatch.setattr(xr.Dataset, "to_netcdf", hdf5_full)
+    monkeypatch.setattr(ncwrite, "write_spec", hdf5_full)
     for write in (lambda: io.write_result(shell, out),
                   lambda: io.write_netcdf(shell, out / "a.nc")):
         with pytest.raises(io.OutputError) as ei:
@@ -1004,3 +1010,48 @@ def test_units_are_udunits_strings(model_a, model_b):
         assert p.returncode == 0 and "ERROR" not in (p.stdout + p.stderr).upper(), (u, p.stderr)
     p = subprocess.run(["udunits2", "-H", "N m-2", "-W", "Pa"], capture_output=True, text=True)
     assert p.returncode == 0 and "1 N m-2 = 1 Pa" in p.stdout
+
+
+@pytest.mark.parametrize("dim,model", [(2, "shell"), (2, "two-body"), (3, "shell"),
+                                       (3, "two-body")])
+def test_direct_netcdf_writer_is_xarrays_file(dim, model):
+    """The file that shellfriction writes with h5netcdf directly reads back, in xarray, as the
+    Dataset that xarray's own writer gives for the same result: dimensions, variables, dtypes,
+    coordinates (the CF coordinates attribute) and attributes."""
+    import io as stdio
+
+    pytest.importorskip("h5netcdf")
+    from shellfriction import Case, solve
+    from shellfriction.results.dataset import dataset_spec, to_dataset
+
+    case = Case(N2=33, N3=9, N3_body=3) if dim == 2 else \
+        Case(dim=3, N1=5, N2=9, N3=5, N3_body=3)
+    r = solve(case, model=model)
+    prov = {"software": "shellfriction", "version": "test"}
+    ds = to_dataset(r, provenance=prov)
+    theirs = stdio.BytesIO()
+    ds.to_netcdf(theirs, engine="h5netcdf", format="NETCDF4",
+                 encoding={n: {"_FillValue": None} for n in ds.variables})
+    ours = ncwrite.spec_bytes(dataset_spec(r, provenance=prov))
+    a = xr.open_dataset(stdio.BytesIO(theirs.getvalue()), engine="h5netcdf").load()
+    b = xr.open_dataset(stdio.BytesIO(bytes(ours)), engine="h5netcdf").load()
+    for d in (a, b):                     # the write times
+        for k in ("history", "date_created"):
+            d.attrs.pop(k)
+    assert a.identical(b)
+    assert list(a.coords) == list(b.coords) and list(a.data_vars) == list(b.data_vars)
+
+
+def test_writing_a_result_set_imports_neither_xarray_nor_dask(tmp_path):
+    """The netCDF file is written without xarray, whose writer imports dask.array and
+    dask.distributed where dask is installed (half a second on every command with --out)."""
+    pytest.importorskip("h5netcdf")
+    code = ("import sys; from shellfriction import Case, solve; "
+            "from shellfriction.results.files import write_result; "
+            f"write_result(solve(Case(N2=17, N3=5)), {str(tmp_path)!r}); "
+            "print(sorted({m.split('.')[0] for m in sys.modules} & {'xarray', 'dask', "
+            "'distributed', 'pandas'}))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "[]"
+    assert (tmp_path / "shell.nc").exists()

@@ -44,7 +44,7 @@ from .cf import (BOOL_FLAGS, REFERENCES, STATE_MEANINGS, body_meta, cf_name, com
 from .jsonio import check_finite, to_jsonable
 
 __all__ = ["LAYOUT_VERSION", "CONVENTIONS", "KEY_ATTR", "DTYPE_ATTR", "require_xarray",
-           "linear_solver_name", "to_dataset"]
+           "linear_solver_name", "dataset_spec", "dataset_from_spec", "to_dataset"]
 
 #: the layout written per dimension: 1 for plane results (the layout of earlier versions, which
 #: they read), 2 for 3D results (adds the x1 dimension; an earlier reader refuses the file with
@@ -255,22 +255,10 @@ def _coordinate(a, name: str) -> np.ndarray:
     return a
 
 
-def to_dataset(result, *, provenance: dict | None = None):
-    """The result as an ``xarray.Dataset`` (CF-1.10; see the module docstring).
-
-    Plane (``result.x1 is None``): dimensions ``x2`` (N2), ``x3`` (N3); coordinates x2 (rad),
-    x3 (m) and the node positions y, z (m) on (x2, x3); variables u2 (rad), u3 (m), U_y, U_z
-    (m), bonded_u2, bonded_u3 if ``u_bonded``. 3D: dimensions ``x1`` (N1), ``x2``, ``x3``;
-    coordinates x1 (m), x2, x3 and x, y, z (m) on (x1, x2, x3); variables u1 (m), u2, u3, U_x,
-    U_y, U_z, bonded_u1, bonded_u2, bonded_u3. Every contact array as ``contact_<key>`` on the
-    contact face, (x2) or (x1, x2) (3D: x1 on x1, x2 on x2; ``contact_state`` int8 with
-    flag_values / flag_meanings: Model A "bonded limiting apex", Model B "stick
-    slip"); for Model B the body's components v2, v3 (3D: v1 first), body_U_y, body_U_z (3D:
-    body_U_x first) and positions body_y, body_z (body_x) on the grid dimensions with
-    ``x3_body`` for x3, and its other arrays as ``body_<key>``. ``provenance`` defaults to
-    :func:`shellfriction.results.provenance.for_result` at the time of the call.
-    """
-    xr = require_xarray()
+def dataset_spec(result, *, provenance: dict | None = None) -> tuple:
+    """The dataset of :func:`to_dataset` as plain data, without xarray: ``(coords, data_vars,
+    attrs)``, each variable ``name: (dims, ndarray, attrs)`` in the order written, the global
+    attributes a dict; checked as :func:`to_dataset` (NonFiniteError)."""
     dim = result.dim
     axes = {"x1": result.x1, "x2": result.x2, "x3": result.x3} if dim == 3 else \
         {"x2": result.x2, "x3": result.x3}
@@ -298,4 +286,39 @@ def to_dataset(result, *, provenance: dict | None = None):
         attrs["body_other"] = _dumps_at(other_body, "body")
     if other_contact:
         attrs["contact_other"] = _dumps_at(other_contact, "contact")
-    return xr.Dataset(data_vars=dv, coords=coords, attrs=attrs)
+    as_tuple = {k: ((v[0],) if isinstance(v[0], str) else tuple(v[0]), np.asarray(v[1]), v[2])
+                for k, v in coords.items()}
+    return as_tuple, {k: (tuple(v[0]), np.asarray(v[1]), v[2]) for k, v in dv.items()}, attrs
+
+
+def to_dataset(result, *, provenance: dict | None = None):
+    """The result as an ``xarray.Dataset`` (CF-1.10; see the module docstring).
+
+    Plane (``result.x1 is None``): dimensions ``x2`` (N2), ``x3`` (N3); coordinates x2 (rad),
+    x3 (m) and the node positions y, z (m) on (x2, x3); variables u2 (rad), u3 (m), U_y, U_z
+    (m), bonded_u2, bonded_u3 if ``u_bonded``. 3D: dimensions ``x1`` (N1), ``x2``, ``x3``;
+    coordinates x1 (m), x2, x3 and x, y, z (m) on (x1, x2, x3); variables u1 (m), u2, u3, U_x,
+    U_y, U_z, bonded_u1, bonded_u2, bonded_u3. Every contact array as ``contact_<key>`` on the
+    contact face, (x2) or (x1, x2) (3D: x1 on x1, x2 on x2; ``contact_state`` int8 with
+    flag_values / flag_meanings: Model A "bonded limiting apex", Model B "stick
+    slip"); for Model B the body's components v2, v3 (3D: v1 first), body_U_y, body_U_z (3D:
+    body_U_x first) and positions body_y, body_z (body_x) on the grid dimensions with
+    ``x3_body`` for x3, and its other arrays as ``body_<key>``. ``provenance`` defaults to
+    :func:`shellfriction.results.provenance.for_result` at the time of the call.
+    """
+    return dataset_from_spec(dataset_spec(result, provenance=provenance))
+
+
+def dataset_from_spec(spec: tuple):
+    """The xarray Dataset of a :func:`dataset_spec`."""
+    xr = require_xarray()
+    coords, dv, attrs = spec
+
+    # every variable as a numpy-backed xarray.Variable built on xarray's fast path: its
+    # general path probes each array for a dask array, which imports dask.array (0.3 s) in
+    # an environment that has dask
+    def var(dims, data, var_attrs):
+        return xr.Variable(dims, data, var_attrs, fastpath=True)
+
+    return xr.Dataset(data_vars={k: var(*v) for k, v in dv.items()},
+                      coords={k: var(*v) for k, v in coords.items()}, attrs=attrs)

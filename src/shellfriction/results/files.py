@@ -47,7 +47,7 @@ from ..infra.atomic import (OutputError, atomic_path, atomic_write_bytes, atomic
                             staged_files, staged_set, wrap_os_error)
 from .dataset import linear_solver_name, to_dataset
 from .jsonio import NonFiniteError, dumps, to_jsonable, write_json
-from .netcdf import (FORMAT_VERSION, dataset_bytes, dataset_to_file, from_dataset,
+from .netcdf import (FORMAT_VERSION, dataset_to_file, from_dataset, result_file,
                      netcdf_engine, read_netcdf, write_netcdf)
 from .provenance import for_result, package_version
 from .result import Result
@@ -149,12 +149,11 @@ def _render(result: Result, stem: str, out_dir: Path, *, binary: bool,
     the netCDF engine cannot write to memory})."""
     names = result_files(result, stem, vtu=vtu)
     prov = result_provenance(result)
-    ds = result.to_xarray(provenance=prov)
     try:
-        nc = dataset_bytes(ds)             # in memory: HDF5 never meets a full disk
+        nc = result_file(result, prov)      # in memory: HDF5 never meets a full disk
     except OSError as exc:
         raise wrap_os_error(exc, out_dir / names["netcdf"]) from None
-    data = {names["netcdf"]: ds if nc is None else nc}
+    data = {names["netcdf"]: nc}
     for n, b in grid_files(result, names["vts"], binary=binary, kind="vts"):
         data[n] = b
     data[names["vtp"]] = contact_curve_xml(result, binary=binary, kind="vtp")

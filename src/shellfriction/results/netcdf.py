@@ -15,25 +15,27 @@ they are imported only when a netCDF function is called.
 
 from __future__ import annotations
 
-import io as _stdio
 import re
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..infra.atomic import atomic_path, wrap_os_error
 from .cf import (BODY_META, CONTACT_META, CONTACT_META_3D, STATE_MEANINGS, cf_units,
                  field_variables, parameter_units)
-from .dataset import (DTYPE_ATTR, KEY_ATTR, LAYOUT_VERSION, linear_solver_name, require_xarray,
-                      to_dataset)
+from . import ncwrite
+from .dataset import (DTYPE_ATTR, KEY_ATTR, LAYOUT_VERSION, dataset_from_spec, dataset_spec,
+                      linear_solver_name, require_xarray, to_dataset)
 from .readback import (check_declared, check_key, check_model, check_parameters, check_solver,
                        check_values, json_attr)
 from .result import Result
 
 __all__ = ["FORMAT_VERSION", "LAYOUT_VERSION", "CONTACT_META", "CONTACT_META_3D", "BODY_META",
            "STATE_MEANINGS", "cf_units", "parameter_units", "netcdf_engine", "to_dataset",
-           "from_dataset", "write_netcdf", "read_netcdf", "linear_solver_name"]
+           "from_dataset", "result_file", "dataset_to_file", "write_netcdf", "read_netcdf",
+           "linear_solver_name"]
 
 #: newest netCDF layout that :func:`from_dataset` reads (global attr ``shellfriction_format``;
 #: the layout written per dimension is :data:`~shellfriction.results.dataset.LAYOUT_VERSION`)
@@ -192,32 +194,27 @@ def _guarded(write) -> None:
         raise failure
 
 
-def dataset_bytes(ds, engine: str | None = None) -> memoryview | None:
-    """The netCDF-4 file of a result's dataset (:meth:`Result.to_xarray`), built in memory
-    (engine h5netcdf), or None if the engine cannot write to memory (netcdf4).
+def result_file(result: Result, provenance: dict | None = None, engine: str | None = None):
+    """The netCDF-4 file of ``result.to_xarray(provenance=provenance)``: its bytes, built in
+    memory by h5netcdf directly (:mod:`shellfriction.results.ncwrite`) unless ``engine`` is
+    "netcdf4" or h5netcdf is not installed; else the Dataset, for :func:`dataset_to_file`.
 
     Building the file in memory means that HDF5 never meets a full disk: a failed write(2)
     inside HDF5 can crash the process (seen with h5py 3 when the disk filled up in the middle
-    of a variable), whereas the plain write of these bytes fails with a clean OSError."""
-    engine = engine or netcdf_engine()
-    if engine != "h5netcdf":
-        return None
-    encoding = {name: {"_FillValue": None} for name in ds.variables}
-    buf = _stdio.BytesIO()
-    _guarded(lambda: ds.to_netcdf(buf, engine=engine, format="NETCDF4", encoding=encoding))
-    return buf.getbuffer()
+    of a variable), whereas the plain write of these bytes fails with a clean OSError. A
+    failure of the library becomes an OSError (with errno where HDF5 reports one)."""
+    spec = dataset_spec(result, provenance=provenance)
+    if engine != "netcdf4" and ncwrite.available():
+        out = []
+        _guarded(lambda: out.append(ncwrite.spec_bytes(spec)))
+        return out[0]
+    return dataset_from_spec(spec)
 
 
 def dataset_to_file(ds, path: Path, engine: str | None = None) -> None:
-    """Write a result's dataset (:meth:`Result.to_xarray`) to ``path`` (not atomic: the
-    caller's job): :func:`dataset_bytes` written with plain file I/O, or the engine's own file
-    writer."""
+    """Write a result's dataset (:meth:`Result.to_xarray`) to ``path`` with xarray (not
+    atomic: the caller's job); no fill values."""
     engine = engine or netcdf_engine()
-    data = dataset_bytes(ds, engine)
-    if data is not None:
-        with open(path, "wb") as f:
-            f.write(data)
-        return
     encoding = {name: {"_FillValue": None} for name in ds.variables}
     _guarded(lambda: ds.to_netcdf(path, engine=engine, format="NETCDF4", encoding=encoding))
 
@@ -243,11 +240,16 @@ def write_netcdf(result: Result, path, *, engine: str | None = None,
         failed write raises :class:`~shellfriction.infra.atomic.OutputError` naming ``path``.
     """
     path = Path(path)
-    ds = result.to_xarray(provenance=provenance)
-    engine = engine or netcdf_engine()
+    if engine not in (None, "h5netcdf", "netcdf4"):
+        raise ParameterError("engine", engine, "'h5netcdf' or 'netcdf4'")
     try:
+        content = result_file(result, provenance, engine)
         with atomic_path(path) as tmp:
-            dataset_to_file(ds, tmp, engine)
+            if isinstance(content, memoryview):
+                with open(tmp, "wb") as f:
+                    f.write(content)
+            else:
+                dataset_to_file(content, tmp, engine)
     except OSError as exc:
         raise wrap_os_error(exc, path) from None
     return path
