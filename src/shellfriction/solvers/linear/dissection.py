@@ -158,26 +158,32 @@ def dissection_tree(A, coords, keep=None, leaf: int = DEFAULT_LEAF) -> Dissectio
     top = dissect(np.arange(nn), 1 if keep is not None and keep.size else 0)
     if not fronts and not (keep is not None and keep.size):
         raise ParameterError("A", "an empty matrix", "n >= 1")
-    # positions and boxes of all fronts at once: their nodes concatenated in postorder
-    sizes = np.array([a.size for a in front_nodes], np.int64)
-    all_nodes = np.concatenate(front_nodes) if front_nodes else np.zeros(0, np.int64)
-    pieces = [_gather(var_ptr, var_of_node, all_nodes)]
-    nvars = np.diff(var_ptr)[all_nodes]
-    ends = np.cumsum(np.bincount(np.repeat(np.arange(len(fronts)), sizes), weights=nvars,
-                                 minlength=len(fronts)).astype(np.int64))
-    full = np.flatnonzero(sizes)
-    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])[full]
-    if full.size:
-        c_lo = np.minimum.reduceat(ncoord[all_nodes], starts, axis=0)
-        c_hi = np.maximum.reduceat(ncoord[all_nodes], starts, axis=0)
-    for i, f in enumerate(fronts):
-        f.p0, f.p1 = int(ends[i - 1]) if i else 0, int(ends[i])
-    for j, i in enumerate(full.tolist()):
-        fronts[i].box = (tuple(c_lo[j].tolist()), tuple(c_hi[j].tolist()))
+    order = _place(fronts, front_nodes, var_ptr, var_of_node, ncoord)
+    pieces = [order]
     if keep is not None and keep.size:
-        p0 = int(ends[-1]) if fronts else 0
+        p0 = order.size
         pieces.append(keep)
         fronts.append(Front(p0, n, [] if top is None else [top], 0, ("keep",)))
     perm = np.concatenate(pieces)
     assert perm.size == n
     return DissectionTree(perm, fronts, 0 if keep is None else int(keep.size), int(leaf))
+
+
+def _place(fronts, front_nodes, var_ptr, var_of_node, ncoord) -> np.ndarray:
+    """Set the positions (p0, p1) and boxes of all fronts at once, from their nodes in
+    postorder; returns the unknowns in elimination order."""
+    sizes = np.array([a.size for a in front_nodes], np.int64)
+    all_nodes = np.concatenate(front_nodes) if front_nodes else np.zeros(0, np.int64)
+    nvars = np.diff(var_ptr)[all_nodes]
+    ends = np.cumsum(np.bincount(np.repeat(np.arange(len(fronts)), sizes), weights=nvars,
+                                 minlength=len(fronts)).astype(np.int64))
+    for i, f in enumerate(fronts):
+        f.p0, f.p1 = int(ends[i - 1]) if i else 0, int(ends[i])
+    full = np.flatnonzero(sizes)
+    if full.size:
+        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])[full]
+        c_lo = np.minimum.reduceat(ncoord[all_nodes], starts, axis=0)
+        c_hi = np.maximum.reduceat(ncoord[all_nodes], starts, axis=0)
+        for j, i in enumerate(full.tolist()):
+            fronts[i].box = (tuple(c_lo[j].tolist()), tuple(c_hi[j].tolist()))
+    return _gather(var_ptr, var_of_node, all_nodes)
