@@ -181,6 +181,17 @@ def test_netcdf_round_trip_shell(shell, tmp_path, engine):
     assert r.provenance["software"] == "shellfriction" and r.provenance["date"]
 
 
+def test_netcdf_round_trip_through_xarrays_writer(shell, model_b, tmp_path, monkeypatch):
+    # where h5netcdf cannot be used directly (only netCDF4 installed), the file goes through
+    # xarray's writer: the same result comes back
+    monkeypatch.setattr(ncwrite, "available", lambda: False)
+    for i, res in enumerate((shell, model_b)):
+        p = io.write_netcdf(res, tmp_path / f"{i}.nc")
+        assert_results_equal(io.read_netcdf(p), res)
+        out = io.write_result(res, tmp_path / f"set{i}")
+        assert_results_equal(io.read_netcdf(out["netcdf"]), res)
+
+
 def test_netcdf_round_trip_default_engine(shell, two_body_fake, model_a, model_b, tmp_path):
     for i, res in enumerate((shell, two_body_fake, model_a, model_b)):
         p = io.write_netcdf(res, tmp_path / f"{i}.nc")
