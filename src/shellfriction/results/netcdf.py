@@ -1,16 +1,17 @@
-"""netCDF files of a :class:`~shellfriction.results.result.Result` (CF-1.10, via xarray).
+"""netCDF files of a :class:`~shellfriction.results.result.Result` (CF-1.10).
 
 The file holds the result's xarray Dataset, :meth:`Result.to_xarray` (built by
 :func:`shellfriction.results.dataset.to_dataset`, where the variables and attributes are
-described): :func:`write_netcdf` is that dataset written to a file (engine h5netcdf when
-h5netcdf and h5py are importable, else netCDF4), :func:`read_netcdf` its inverse through
-:func:`from_dataset`. The round trip is exact: the same float64 arrays, the parameters dict, the
-:class:`SolverInfo`, the contact dict (state as int8), the body dict, ``u_bonded`` and the
-provenance; a plane result keeps ``x1 = None``.
+described): :func:`write_netcdf` writes that dataset, by h5netcdf directly where h5netcdf and
+h5py are importable (:mod:`shellfriction.results.ncwrite`, the same file as xarray's, without
+importing xarray or dask), else by xarray with netCDF4; :func:`read_netcdf` is its inverse
+through xarray and :func:`from_dataset`. The round trip is exact: the same float64 arrays, the
+parameters dict, the :class:`SolverInfo`, the contact dict (state as int8), the body dict,
+``u_bonded`` and the provenance; a plane result keeps ``x1 = None``.
 
 No NaN or infinity is ever written (:class:`~shellfriction.results.jsonio.NonFiniteError` before
-anything is). xarray (and h5netcdf or netCDF4) are the optional extra ``shellfriction[io]``;
-they are imported only when a netCDF function is called.
+anything is). xarray, h5netcdf and h5py (or netCDF4) are the optional extra
+``shellfriction[io]``; they are imported only when a netCDF function is called.
 """
 
 from __future__ import annotations
