@@ -4,7 +4,8 @@ medians, each figure a ratio against a baseline measured in the same run.
 * ``--help`` against ``python -c "import numpy, scipy.sparse"`` (target <= 1.5);
 * the command ``shellfriction solve`` on the paper's case at 257 x 65 against the solve it
   reports (``solver.seconds``): what the command costs beyond its solve (start-up, summary,
-  output), also with ``--out`` (the netCDF, VTK and JSON files);
+  output), also with ``--out`` (the netCDF, VTK and JSON files), and what the files cost (the
+  two commands' difference, run by run) against the solve (target <= 1);
 * the Python API's ``solve`` in a fresh interpreter run as a user's session is (no thread
   variables set: the solvers limit the BLAS threads themselves), its reported solve against the
   CLI's (target <= 1.3), once on an idle machine and once with the other core loaded by a busy
@@ -105,6 +106,8 @@ def main(argv=None) -> int:
         (f"command solve {N2}x{N3} / its reported solve", med(cmds), med(reported), None),
         (f"command solve --out {N2}x{N3} / its reported solve", med(outs), med(out_reported),
          None),
+        ("the files (--out less the plain command) / the reported solve",
+         med(o - c for o, c in zip(outs, cmds)), med(reported), 1.0),
         ("API solve, reported / the CLI's reported solve", med(a["reported"] for a in api),
          med(reported), 1.3),
         ("the same, the other core busy", med(a["reported"] for a in api_busy), med(cli_busy),
