@@ -255,13 +255,14 @@ class ElasticBody:
         (materials vary along x³ only)."""
         g = self.grid
         G, _ = self._gauss_geometry
+        arrays = [(A, REPEAT_RTOL * np.abs(A).max()) for A in (G.g, G.ginv, G.sqrt_g, G.Gamma)]
         out = []
         for k in range(g.dim - 1):
             h = g.cell_sizes(k)
             if g.cell_shape[k] < 2 or not (h == h[0]).all():
                 continue
-            if all(np.abs(A - np.take(A, [0], axis=A.ndim - g.dim + k)).max()  # points trail
-                   <= REPEAT_RTOL * np.abs(A).max() for A in (G.g, G.ginv, G.sqrt_g, G.Gamma)):
+            if all(np.abs(A - np.take(A, [0], axis=A.ndim - g.dim + k)).max() <= tol  # points
+                   for A, tol in arrays):                                          # trail
                 out.append(k)
         return tuple(out)
 

@@ -57,9 +57,13 @@ def dense_step(J: np.ndarray, b: np.ndarray) -> np.ndarray:
     factorised as its F-ordered transpose and solved with trans = 1, so that it is not copied).
     An ill-conditioned system (a rigid mode that the guessed stick set does not hold) is no
     error here: Newton rejects a useless step; an exactly singular one raises LinAlgError."""
-    lu, piv, trans = _lu(J)
-    x, info = sla.lapack.dgetrs(lu, piv, np.asarray(b, dtype=float), trans=trans)
-    return x
+    return _lu_solve(_lu(J), b)
+
+
+def _lu_solve(factors: tuple, b) -> np.ndarray:
+    """getrs with the (lu, piv, trans) of :func:`_lu`."""
+    lu, piv, trans = factors
+    return sla.lapack.dgetrs(lu, piv, np.asarray(b, dtype=float), trans=trans)[0]
 
 
 #: the smallest Newton system for which :class:`KrylovSteps` tries GMRES before an LU: below,
@@ -75,8 +79,8 @@ class _SlowKrylov(Exception):
 class KrylovSteps:
     """The Newton steps J⁻¹ b of one Newton run, the LU of the last factorised Jacobian reused:
     GMRES preconditioned by that LU (one cycle of at most ``inner`` iterations, to the relative
-    residual ``rtol``, the true residual within 100 ``rtol``), and a new LU (:func:`dense_step`'s) of J where that cycle does not get
-    there. Near convergence successive Jacobians differ by 1e-4 of their norm, and 5-10 GMRES
+    residual ``rtol``, the true residual within 100 ``rtol``), and a new LU (:func:`dense_step`'s)
+    of J where that cycle does not get there. Near convergence successive Jacobians differ by 1e-4 of their norm, and 5-10 GMRES
     iterations (each a product with J and a pair of triangular solves, O(n²)) replace an
     O(n³) factorisation; the steps agree with the LU's to rounding (rtol 1e-13).
 
@@ -95,8 +99,7 @@ class KrylovSteps:
         self.n_lu = self.n_krylov = self.krylov_iterations = 0
 
     def _precondition(self, v):
-        lu, piv, trans = self.lu
-        return sla.lapack.dgetrs(lu, piv, v, trans=trans)[0]
+        return _lu_solve(self.lu, v)
 
     def __call__(self, J: np.ndarray, b: np.ndarray) -> np.ndarray:
         b = np.asarray(b, dtype=float)

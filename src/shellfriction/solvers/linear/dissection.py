@@ -158,13 +158,10 @@ def dissection_tree(A, coords, keep=None, leaf: int = DEFAULT_LEAF) -> Dissectio
     top = dissect(np.arange(nn), 1 if keep is not None and keep.size else 0)
     if not fronts and not (keep is not None and keep.size):
         raise ParameterError("A", "an empty matrix", "n >= 1")
-    order = _place(fronts, front_nodes, var_ptr, var_of_node, ncoord)
-    pieces = [order]
+    perm = _place(fronts, front_nodes, var_ptr, var_of_node, ncoord)
     if keep is not None and keep.size:
-        p0 = order.size
-        pieces.append(keep)
-        fronts.append(Front(p0, n, [] if top is None else [top], 0, ("keep",)))
-    perm = np.concatenate(pieces)
+        fronts.append(Front(perm.size, n, [] if top is None else [top], 0, ("keep",)))
+        perm = np.concatenate([perm, keep])
     assert perm.size == n
     return DissectionTree(perm, fronts, 0 if keep is None else int(keep.size), int(leaf))
 
